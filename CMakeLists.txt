@@ -1,0 +1,80 @@
+cmake_minimum_required(VERSION 3.25)
+
+# C only for now; C++17 is enabled by the folders that need it (the Simbody and
+# OpenCV shims of the validator) with enable_language(CXX).
+project(morphosim VERSION 0.1.0 LANGUAGES C)
+
+option(MSK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(MSK_FUZZ "Build libFuzzer targets (requires clang)" OFF)
+
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+# Release by default, with -O2 -g so profiles and crash reports stay readable.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+  set_property(CACHE CMAKE_BUILD_TYPE PROPERTY STRINGS Debug Release RelWithDebInfo MinSizeRel)
+endif()
+foreach(lang C CXX)
+  # Only replace CMake's own default, never a value the user passed.
+  if("${CMAKE_${lang}_FLAGS_RELEASE}" STREQUAL "-O3 -DNDEBUG" OR
+     NOT DEFINED CMAKE_${lang}_FLAGS_RELEASE)
+    set(CMAKE_${lang}_FLAGS_RELEASE "-O2 -g -DNDEBUG" CACHE STRING
+        "Flags used by the compiler during release builds." FORCE)
+  endif()
+endforeach()
+
+add_compile_options(-Wall -Wextra)
+add_compile_definitions(MSK_VERSION="${PROJECT_VERSION}")
+
+if(MSK_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+if(MSK_FUZZ)
+  if(NOT CMAKE_C_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "MSK_FUZZ needs clang: configure with -DCMAKE_C_COMPILER=clang")
+  endif()
+  # Coverage instrumentation everywhere; only the fuzz targets link libFuzzer's
+  # main (tests/CMakeLists.txt).
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# Shared read-only data (models, OpenSim reference numbers) for the tests:
+# -DMSK_SHARED=..., else the environment's MSK_SHARED at configure time, else
+# ../shared beside the repository. Relative paths are relative to the repo root.
+if(NOT DEFINED MSK_SHARED)
+  if(DEFINED ENV{MSK_SHARED} AND NOT "$ENV{MSK_SHARED}" STREQUAL "")
+    set(MSK_SHARED "$ENV{MSK_SHARED}")
+  else()
+    set(MSK_SHARED "../shared")
+  endif()
+endif()
+get_filename_component(MSK_SHARED "${MSK_SHARED}" ABSOLUTE BASE_DIR "${CMAKE_SOURCE_DIR}")
+message(STATUS "MSK_SHARED: ${MSK_SHARED}")
+
+find_package(LibXml2 REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS C)
+# HDF5 (serial) is for the datasets and weights of the sampler run / trainer
+# stages; found here so a missing package fails at configure time, linked only
+# by the targets that use it.
+set(HDF5_PREFER_PARALLEL OFF)
+find_package(HDF5 REQUIRED COMPONENTS C)
+
+enable_testing()
+
+add_subdirectory(core)
+add_subdirectory(sampler)
+add_subdirectory(trainer)
+add_subdirectory(validator)
+add_subdirectory(optimizer)
+add_subdirectory(tests)
+add_subdirectory(bench)

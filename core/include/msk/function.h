@@ -1,0 +1,29 @@
+/* msk/function.h - OpenSim functions used by joints and moving path points.
+ *
+ * Constant, LinearFunction, PolynomialFunction, SimmSpline; a MultiplierFunction
+ * wrapper is folded into msk_function.scale. */
+#ifndef MSK_FUNCTION_H
+#define MSK_FUNCTION_H
+
+#include "msk/model.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Value at x; *dydx (if non-NULL) receives the first derivative. Both include
+ * the multiplier scale. */
+double msk_function_eval(const msk_model *m, const msk_function *f, double x,
+                         double *dydx);
+
+/* Coefficients b, c, d of OpenSim's SimmSpline (Forsythe-Malcolm-Moler end
+ * conditions) for knots x[n], values y[n]. Knot spacings below 1e-7 are raised
+ * to 1e-7 as OpenSim does. Fails for n < 2 or decreasing knots. */
+int msk_simmspline_coefficients(int n, const double *x, const double *y,
+                                double *b, double *c, double *d,
+                                msk_error *err);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,39 @@
+/* msk/path.h - muscle-tendon length, analytic moment arms, lengthening velocity.
+ *
+ * Length is the sum of distances between consecutive active path points.
+ * Moment arms r_k = -dl/dq_k by the chain rule through the joint transforms,
+ * joint functions and moving-point functions; conditional switches are
+ * ignored in the derivative, as OpenSim's MomentArmSolver does. */
+#ifndef MSK_PATH_H
+#define MSK_PATH_H
+
+#include "msk/kinematics.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Length and moment arms of one muscle after msk_kinematics, w.r.t. ncoord
+ * given coordinates (any, in any order; zero for coordinates that do not move
+ * the path). Writes d->point_pos / point_active for its points. */
+double msk_path_length(const msk_model *m, msk_data *d, int muscle,
+                       int ncoord, const int *coords, double *moment_arms);
+
+/* d->length and d->moment_arm for every muscle (after msk_kinematics). */
+void msk_path_all(const msk_model *m, msk_data *d);
+
+/* Kinematics then msk_path_all. */
+void msk_geometry(const msk_model *m, msk_data *d);
+
+/* v_mt = -R^T qdot for one muscle, from d->moment_arm and d->qdot. */
+double msk_path_velocity(const msk_model *m, const msk_data *d, int muscle);
+
+/* Spec 3b topology of every muscle: its coordinates (tree path, threshold
+ * 1e-4 m at the default pose) and its bodies. Called when a model is read;
+ * scaled copies keep it. */
+int msk_path_topology(msk_model *m, msk_error *err);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,163 @@
+#!/usr/bin/env bash
+# sampler_cli.sh SAMPLER - the sampler's command line: usage errors exit 2,
+# bad input exits 1 with one line on stderr naming the file and line or
+# column, placeholders say so, and eval follows its column rules.
+set -uo pipefail
+
+sampler=$1
+shared=${MSK_SHARED:-../shared}
+model=$shared/models/Hamner_modified.osim
+tmp=$(mktemp -d "${TMPDIR:-/tmp}/sampler_cli.XXXXXX")
+trap 'rm -rf "$tmp"' EXIT
+failures=0
+passes=0
+
+fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
+
+# expect STATUS REGEX CMD...: exit status STATUS; for non-zero statuses stderr
+# must be exactly one line matching REGEX (empty REGEX: not checked).
+expect() {
+    local want=$1 regex=$2
+    shift 2
+    "$@" >"$tmp/out" 2>"$tmp/err"
+    local got=$?
+    if [[ $got != "$want" ]]; then
+        fail "$* -> exit $got, expected $want; stderr: $(head -c 500 "$tmp/err")"
+        return
+    fi
+    if [[ -n $regex ]]; then
+        local lines
+        lines=$(wc -l <"$tmp/err")
+        if [[ $want == 1 && $lines != 1 ]]; then
+            fail "$* -> $lines lines on stderr, expected 1: $(head -c 500 "$tmp/err")"
+            return
+        fi
+        if ! grep -Eq -- "$regex" "$tmp/err"; then
+            fail "$* -> stderr does not match /$regex/: $(head -c 500 "$tmp/err")"
+            return
+        fi
+    fi
+    passes=$((passes + 1))
+}
+
+# ---- usage and placeholders ------------------------------------------------
+expect 2 usage "$sampler"
+expect 0 "" "$sampler" --version
+grep -q '0\.1\.0' "$tmp/out" || fail "--version does not print 0.1.0"
+expect 0 "" "$sampler" --help
+expect 2 "unknown command" "$sampler" bogus
+expect 2 "missing option --model" "$sampler" info
+expect 2 "missing value for --model" "$sampler" info --model
+expect 2 "missing value for --model" "$sampler" info --model --input x
+expect 2 "given twice" "$sampler" info --model a --model b
+expect 2 "unexpected argument" "$sampler" info --model "$model" extra
+expect 2 "unexpected argument --input" "$sampler" info --model "$model" --input x
+expect 2 "missing option --input" "$sampler" eval --model "$model"
+expect 2 "missing option --out" "$sampler" scale --model "$model" --scales x
+expect 2 "not a positive number" "$sampler" scale --model "$model" --scales x --out y --mass abc
+expect 2 "not a positive number" "$sampler" scale --model "$model" --scales x --out y --mass -70
+expect 2 "sampler run: not yet implemented \(issue 3\)" "$sampler" run
+expect 2 "sampler export: not yet implemented \(issue 3\)" "$sampler" export --model x
+
+# ---- bad files -----------------------------------------------------------
+expect 1 "/nonexistent.osim" "$sampler" info --model /nonexistent.osim
+head -c 20000 "$model" >"$tmp/truncated.osim"
+expect 1 "truncated.osim:[0-9]+" "$sampler" info --model "$tmp/truncated.osim"
+printf 'not xml at all\0\1\2' >"$tmp/garbage.osim"
+expect 1 "garbage.osim" "$sampler" info --model "$tmp/garbage.osim"
+
+# ---- info ----------------------------------------------------------------
+expect 0 "" "$sampler" info --model "$model"
+cp "$tmp/out" "$tmp/info.txt"
+# 262 tree-path pairs less add_mag2_r/_l hip_rotation (|r| < 1e-4 m at the
+# default pose; the reference data's add_mag2_l has no hip_rotation column
+# either). opensim-geometry.md 3b says "262 remain", which counts both.
+grep -Eq $'^counts\t.*\tcoordinates\t31\tmuscles\t92\tmuscle_coordinates\t260\t' "$tmp/info.txt" ||
+    fail "info counts line: $(grep '^counts' "$tmp/info.txt")"
+grep -Eq $'^vas_med_l\t[^\t]+\t[^\t]+\t[^\t]+\t[^\t]+\t[0-9]+\tknee_angle_l\tfemur_l,tibia_l$' "$tmp/info.txt" ||
+    fail "info vas_med_l row: $(grep '^vas_med_l' "$tmp/info.txt")"
+grep -Eq $'^add_mag2_l\t([^\t]+\t){5}hip_flexion_l,hip_adduction_l\tpelvis,femur_l$' "$tmp/info.txt" ||
+    fail "info add_mag2_l row: $(grep '^add_mag2_l' "$tmp/info.txt")"
+grep -Eq $'^knee_angle_l\t[^\t]+\trad\t' "$tmp/info.txt" || fail "info knee_angle_l row"
+grep -Eq $'^pelvis_tx\t[^\t]+\tm\t' "$tmp/info.txt" || fail "info pelvis_tx row"
+
+# ---- eval: column rules ----------------------------------------------------
+ev() { "$sampler" eval --model "$model" "$@"; }
+printf 'knee_angle_l\tscale.femur_l.x\n-1\t1.1\n' >"$tmp/in.tsv"
+expect 0 "" ev --input "$tmp/in.tsv" --muscles vas_med_l,rect_fem_l
+[[ $(wc -l <"$tmp/out") == 2 ]] || fail "eval: expected header + 1 row"
+head -1 "$tmp/out" | grep -Eq $'^vas_med_l\\.length\tvas_med_l\\.moment_arm\\.knee_angle_l\trect_fem_l\\.length\t' ||
+    fail "eval header: $(head -1 "$tmp/out")"
+header_cols=$(head -1 "$tmp/out" | awk -F'\t' '{print NF}')
+row_cols=$(tail -1 "$tmp/out" | awk -F'\t' '{print NF}')
+[[ $header_cols == "$row_cols" ]] || fail "eval: header has $header_cols columns, row $row_cols"
+
+# all muscles, model order: 92 lengths + 260 moment arms
+expect 0 "" ev --input "$tmp/in.tsv"
+[[ $(head -1 "$tmp/out" | awk -F'\t' '{print NF}') == 352 ]] ||
+    fail "eval all muscles: $(head -1 "$tmp/out" | awk -F'\t' '{print NF}') columns, expected 352"
+
+# a missing coordinate takes its default, a missing factor is 1
+default=$(awk -F'\t' '$1 == "knee_angle_l" {print $6}' "$tmp/info.txt")
+printf 'hip_flexion_l\n0.3\n' >"$tmp/a.tsv"
+printf 'hip_flexion_l\tknee_angle_l\tscale.femur_l.x\tscale.tibia_l.z\n0.3\t%s\t1\t1\n' "$default" >"$tmp/b.tsv"
+ev --input "$tmp/a.tsv" >"$tmp/a.out" 2>&1 && ev --input "$tmp/b.tsv" >"$tmp/b.out" 2>&1 &&
+    cmp -s "$tmp/a.out" "$tmp/b.out" || fail "eval: defaults differ from explicit values"
+passes=$((passes + 1))
+
+# header only: header out, no rows
+printf 'knee_angle_l\n' >"$tmp/empty.tsv"
+expect 0 "" ev --input "$tmp/empty.tsv" --muscles vas_med_l
+[[ $(wc -l <"$tmp/out") == 1 ]] || fail "eval header-only input"
+
+# consecutive rows with equal and different factors (the scaled-model cache)
+printf 'scale.tibia_l.y\tknee_angle_l\n1.2\t-1\n1.2\t-1\n1\t-1\n1.2\t-1\n' >"$tmp/cache.tsv"
+expect 0 "" ev --input "$tmp/cache.tsv" --muscles vas_med_l
+mapfile -t rows < <(tail -n +2 "$tmp/out")
+[[ ${rows[0]} == "${rows[1]}" && ${rows[0]} == "${rows[3]}" && ${rows[0]} != "${rows[2]}" ]] ||
+    fail "eval: rows with equal factors differ, or scaling had no effect: ${rows[*]}"
+
+# ---- eval: bad input, one line naming file and column or line ------------
+printf 'knee_angle_l\tbogus\n0\t0\n' >"$tmp/bad1.tsv"
+expect 1 "bad1.tsv.*'bogus'" ev --input "$tmp/bad1.tsv"
+printf 'scale.nobody.x\n1\n' >"$tmp/bad2.tsv"
+expect 1 "bad2.tsv.*scale.nobody.x.*unknown body 'nobody'" ev --input "$tmp/bad2.tsv"
+printf 'scale.femur_l.w\n1\n' >"$tmp/bad3.tsv"
+expect 1 "bad3.tsv.*scale.femur_l.w" ev --input "$tmp/bad3.tsv"
+printf 'scale.ground.x\n1\n' >"$tmp/bad4.tsv"
+expect 1 "bad4.tsv.*ground" ev --input "$tmp/bad4.tsv"
+printf 'knee_angle_l\tknee_angle_l\n0\t0\n' >"$tmp/bad5.tsv"
+expect 1 "bad5.tsv:1: duplicate column 'knee_angle_l'" ev --input "$tmp/bad5.tsv"
+printf 'knee_angle_l\n0\nabc\n' >"$tmp/bad6.tsv"
+expect 1 "bad6.tsv:3: column 'knee_angle_l': 'abc' is not a finite number" ev --input "$tmp/bad6.tsv"
+printf 'knee_angle_l\nnan\n' >"$tmp/bad7.tsv"
+expect 1 "bad7.tsv:2: column 'knee_angle_l': 'nan'" ev --input "$tmp/bad7.tsv"
+printf 'knee_angle_l\tscale.femur_l.x\n0\t1\n0\n' >"$tmp/bad8.tsv"
+expect 1 "bad8.tsv:3: expected 2 columns, found 1" ev --input "$tmp/bad8.tsv"
+printf 'scale.femur_l.x\n0\n' >"$tmp/bad9.tsv"
+expect 1 "bad9.tsv:2: column 'scale.femur_l.x'.*positive" ev --input "$tmp/bad9.tsv"
+printf 'knee_angle_l\n0\x00\n' >"$tmp/bad10.tsv"
+expect 1 "bad10.tsv:2: NUL" ev --input "$tmp/bad10.tsv"
+expect 1 "/nonexistent.tsv" ev --input /nonexistent.tsv
+expect 1 "unknown muscle 'nope'" ev --input "$tmp/in.tsv" --muscles vas_med_l,nope
+expect 1 "listed twice" ev --input "$tmp/in.tsv" --muscles vas_med_l,vas_med_l
+expect 1 "empty muscle name" ev --input "$tmp/in.tsv" --muscles vas_med_l,
+if [[ -w /dev/full ]]; then
+    "$sampler" eval --model "$model" --input "$tmp/in.tsv" >/dev/full 2>"$tmp/err"
+    [[ $? == 1 ]] && grep -q "error writing standard output" "$tmp/err" ||
+        fail "eval > /dev/full: $(cat "$tmp/err")"
+    passes=$((passes + 1))
+fi
+
+# ---- scale -----------------------------------------------------------------
+factors=$shared/reference/opensim43-scaled/case12_scale_factors.tsv
+expect 0 "" "$sampler" scale --model "$model" --scales "$factors" --mass 78.09885033 --out "$tmp/scaled.osim"
+expect 0 "" "$sampler" info --model "$tmp/scaled.osim"
+grep -Eq $'^counts\t.*\ttotal_mass\t78\\.0988503' "$tmp/out" ||
+    fail "scaled model total mass: $(grep '^counts' "$tmp/out")"
+printf 'body\tx\ty\tz\nnobody\t1\t1\t1\n' >"$tmp/badscale.tsv"
+expect 1 "badscale.tsv" "$sampler" scale --model "$model" --scales "$tmp/badscale.tsv" --out "$tmp/x.osim"
+[[ ! -e $tmp/x.osim ]] || fail "scale wrote output despite an error"
+
+echo "$passes passed, $failures failed"
+[[ $failures == 0 ]]

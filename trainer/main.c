@@ -1,0 +1,9 @@
+/* trainer - placeholder until its issue is implemented: it says so and fails, so
+ * that nothing pretends to work. */
+#include <stdio.h>
+
+int main(void)
+{
+    fputs("trainer: not yet implemented\n", stderr);
+    return 2;
+}

@@ -1,0 +1,9 @@
+/* validator - placeholder until its issue is implemented: it says so and fails, so
+ * that nothing pretends to work. */
+#include <stdio.h>
+
+int main(void)
+{
+    fputs("validator: not yet implemented\n", stderr);
+    return 2;
+}

@@ -103,9 +103,10 @@ static void print_muscles(FILE *out, const msk_model *m)
     }
 }
 
-int sampler_info(const char *model_path, FILE *out, msk_error *err)
+int sampler_info(const char *model_path, const char *generic_path, FILE *out,
+                 msk_error *err)
 {
-    msk_model *m = msk_osim_read(model_path, err);
+    msk_model *m = sampler_read_model(model_path, generic_path, err);
     if (!m)
         return MSK_FAIL;
     fprintf(out, "model\t%s\t%s\n", MSK_NAME(m, m->model_name), model_path);

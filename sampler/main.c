@@ -1,8 +1,11 @@
 /* sampler - command line of the sampling stage.
  *
- *   sampler info  --model M.osim
+ *   sampler info  --model M.osim [--generic G.osim]
  *   sampler scale --model M.osim --scales S.tsv [--mass KG] --out scaled.osim
- *   sampler eval  --model M.osim --input IN.tsv [--muscles a,b,...]
+ *   sampler eval  --model M.osim --input IN.tsv [--muscles a,b,...] [--generic G.osim]
+ *
+ * --generic: take each muscle's coordinates and bodies from the generic model
+ * (spec 3b) when M is a scaled model.
  *   sampler run | export          (not yet implemented, issue 3)
  *
  * Exit status: 0 success, 1 error (one line on stderr), 2 bad usage or not
@@ -14,11 +17,11 @@
 #include "msk/tsv.h"
 #include "sampler.h"
 
-enum { OPT_MODEL, OPT_SCALES, OPT_MASS, OPT_OUT, OPT_INPUT, OPT_MUSCLES, NOPT };
+enum { OPT_MODEL, OPT_SCALES, OPT_MASS, OPT_OUT, OPT_INPUT, OPT_MUSCLES, OPT_GENERIC, NOPT };
 #define BIT(o) (1u << (o))
 
 static const char *const option_names[NOPT] = {
-    "--model", "--scales", "--mass", "--out", "--input", "--muscles",
+    "--model", "--scales", "--mass", "--out", "--input", "--muscles", "--generic",
 };
 
 enum { EXIT_ERROR = 1, EXIT_USAGE = 2 };
@@ -33,7 +36,7 @@ typedef struct command {
 
 static int run_info(const char *const *opt, msk_error *err)
 {
-    return sampler_info(opt[OPT_MODEL], stdout, err) ? EXIT_ERROR : 0;
+    return sampler_info(opt[OPT_MODEL], opt[OPT_GENERIC], stdout, err) ? EXIT_ERROR : 0;
 }
 
 static int run_scale(const char *const *opt, msk_error *err)
@@ -51,17 +54,18 @@ static int run_scale(const char *const *opt, msk_error *err)
 
 static int run_eval(const char *const *opt, msk_error *err)
 {
-    return sampler_eval(opt[OPT_MODEL], opt[OPT_INPUT], opt[OPT_MUSCLES],
-                        stdout, err) ? EXIT_ERROR : 0;
+    return sampler_eval(opt[OPT_MODEL], opt[OPT_GENERIC], opt[OPT_INPUT],
+                        opt[OPT_MUSCLES], stdout, err) ? EXIT_ERROR : 0;
 }
 
 static const command commands[] = {
-    {"info", "--model M.osim", BIT(OPT_MODEL), BIT(OPT_MODEL), run_info},
+    {"info", "--model M.osim [--generic G.osim]", BIT(OPT_MODEL) | BIT(OPT_GENERIC),
+     BIT(OPT_MODEL), run_info},
     {"scale", "--model M.osim --scales S.tsv [--mass KG] --out scaled.osim",
      BIT(OPT_MODEL) | BIT(OPT_SCALES) | BIT(OPT_MASS) | BIT(OPT_OUT),
      BIT(OPT_MODEL) | BIT(OPT_SCALES) | BIT(OPT_OUT), run_scale},
-    {"eval", "--model M.osim --input IN.tsv [--muscles a,b,...]",
-     BIT(OPT_MODEL) | BIT(OPT_INPUT) | BIT(OPT_MUSCLES),
+    {"eval", "--model M.osim --input IN.tsv [--muscles a,b,...] [--generic G.osim]",
+     BIT(OPT_MODEL) | BIT(OPT_INPUT) | BIT(OPT_MUSCLES) | BIT(OPT_GENERIC),
      BIT(OPT_MODEL) | BIT(OPT_INPUT), run_eval},
     /* Placeholders (run == NULL): they say so and exit 2. */
     {"run", "(not yet implemented, issue 3)", 0, 0, NULL},

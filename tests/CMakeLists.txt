@@ -4,17 +4,22 @@
 set(MSK_REFERENCE_TOLERANCE 1e-10 CACHE STRING
     "Largest |native - OpenSim 4.3| accepted for lengths and moment arms (m)")
 
-function(msk_c_test name)
-  add_executable(${name} ${name}.c)
+# Every tests/test_*.c is one C test; CONFIGURE_DEPENDS picks up new ones.
+# MSK_SHARED_DEFAULT is the fallback when MSK_SHARED is not in the environment.
+file(GLOB MSK_C_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.c)
+foreach(source ${MSK_C_TESTS})
+  get_filename_component(name ${source} NAME_WE)
+  add_executable(${name} ${source})
   target_link_libraries(${name} PRIVATE msk)
+  target_compile_definitions(${name} PRIVATE MSK_SHARED_DEFAULT="${MSK_SHARED}")
   add_test(NAME ${name} COMMAND ${name})
-endfunction()
+endforeach()
 
-msk_c_test(test_error)
-msk_c_test(test_tsv)
-
-add_executable(tsv_compare tsv_compare.c)
-target_link_libraries(tsv_compare PRIVATE msk)
+# Comparison tools used by the script tests.
+foreach(tool tsv_compare osim_compare)
+  add_executable(${tool} ${tool}.c)
+  target_link_libraries(${tool} PRIVATE msk)
+endforeach()
 
 find_program(BASH bash REQUIRED)
 
@@ -41,12 +46,13 @@ foreach(input ${MSK_REFERENCE_INPUTS})
                    ${muscle} ${MSK_REFERENCE_TOLERANCE})
 endforeach()
 
-# The scaler and writer against OpenSim's ScaleTool, through the geometry.
+# `sampler scale` against OpenSim's ScaleTool output: every number of the
+# written .osim (osim_compare, 1e-10 relative, spec 3b), and the geometry.
 foreach(case 12 14)
   add_test(NAME scale_reference_case${case}
            COMMAND ${BASH} ${CMAKE_CURRENT_SOURCE_DIR}/scale_reference.sh
                    $<TARGET_FILE:sampler> $<TARGET_FILE:tsv_compare>
-                   ${case} ${MSK_REFERENCE_TOLERANCE})
+                   $<TARGET_FILE:osim_compare> ${case} ${MSK_REFERENCE_TOLERANCE})
 endforeach()
 
 get_property(msk_tests DIRECTORY PROPERTY TESTS)

@@ -74,9 +74,11 @@ int main(int argc, char **argv)
     if (!b) { fprintf(stderr, "FAIL: %s\n", err.message); msk_model_destroy(a); return 1; }
     if (!structure_matches(a, b)) return 1;
 
-    tally mass = {"mass"}, com = {"mass_center"}, inertia = {"inertia"}, offset = {"offset translation"},
-          loc = {"path point location"}, scale = {"MultiplierFunction scale"},
-          lopt = {"optimal_fiber_length"}, lts = {"tendon_slack_length"}, marker = {"marker"};
+    tally mass = {"mass", 0, 0, 0}, com = {"mass_center", 0, 0, 0}, inertia = {"inertia", 0, 0, 0},
+          offset = {"offset translation", 0, 0, 0},
+          loc = {"path point location", 0, 0, 0}, scale = {"MultiplierFunction scale", 0, 0, 0},
+          lopt = {"optimal_fiber_length", 0, 0, 0}, lts = {"tendon_slack_length", 0, 0, 0},
+          marker = {"marker", 0, 0, 0};
     for (int i = 1; i < a->nbody; i++) {
         const char *n = MSK_NAME(a, a->bodies[i].name);
         compare_numbers(&mass, &a->bodies[i].mass, &b->bodies[i].mass, 1, n);

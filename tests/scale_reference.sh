@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
-# scale_reference.sh SAMPLER TSV_COMPARE CASE TOLERANCE - `sampler scale` of
-# the generic model with ScaleTool case CASE's factors and subject mass gives
-# the same muscle geometry as OpenSim 4.3's own scaled model
-# (../shared/reference/opensim43-scaled/caseCASE_scaled.osim), at 200 poses.
+# scale_reference.sh SAMPLER TSV_COMPARE OSIM_COMPARE CASE TOLERANCE -
+# `sampler scale` of the generic model with ScaleTool case CASE's factors and
+# subject mass writes the numbers of OpenSim 4.3's own scaled model
+# (../shared/reference/opensim43-scaled/caseCASE_scaled.osim) to 1e-10
+# relative, and gives the same muscle geometry (to TOLERANCE m) at 200 poses.
 set -euo pipefail
-sampler=$1 compare=$2 case=$3 tol=$4
+sampler=$1 compare=$2 osim_compare=$3 case=$4 tol=$5
 shared=${MSK_SHARED:-../shared}
 ref=$shared/reference/opensim43-scaled
 tmp=$(mktemp -d "${TMPDIR:-/tmp}/scale_reference.XXXXXX")
@@ -23,6 +24,9 @@ awk 'BEGIN {
 "$sampler" scale --model "$shared/models/Hamner_modified.osim" \
     --scales "$ref/case${case}_scale_factors.tsv" --mass 78.09885033 \
     --out "$tmp/scaled.osim" >/dev/null
-"$sampler" eval --model "$tmp/scaled.osim" --input "$tmp/poses.tsv" >"$tmp/ours.tsv"
-"$sampler" eval --model "$ref/case${case}_scaled.osim" --input "$tmp/poses.tsv" >"$tmp/opensim.tsv"
+"$osim_compare" "$tmp/scaled.osim" "$ref/case${case}_scaled.osim" 1e-10
+"$sampler" eval --model "$tmp/scaled.osim" --generic "$shared/models/Hamner_modified.osim" \
+    --input "$tmp/poses.tsv" >"$tmp/ours.tsv"
+"$sampler" eval --model "$ref/case${case}_scaled.osim" --generic "$shared/models/Hamner_modified.osim" \
+    --input "$tmp/poses.tsv" >"$tmp/opensim.tsv"
 "$compare" "$tmp/ours.tsv" "$tmp/opensim.tsv" "$tol"

@@ -238,7 +238,63 @@ int msk_path_topology(msk_model *m, msk_error *err)
     free(list);
     free(arms);
     if (status) return msk_error_set(err, "out of memory");
-    /* msk_data created earlier was sized with nmuscle_coord = 0; callers must
-       create their msk_data after the topology exists. */
+    return MSK_OK;
+}
+
+/* Maps `n` indices of `from` (coordinates or bodies) to `to` by name. */
+static int map_by_name(const msk_model *from, const int *src, int n, msk_model *to, int *dst,
+                       int (*lookup)(const msk_model *, const char *), int name_of(const msk_model *, int),
+                       const char *what, msk_error *err)
+{
+    for (int i = 0; i < n; i++) {
+        const char *name = MSK_NAME(from, name_of(from, src[i]));
+        dst[i] = lookup(to, name);
+        if (dst[i] < 0) return msk_error_set(err, "%s '%s' of the generic model is not in the model", what, name);
+    }
+    return MSK_OK;
+}
+
+static int coord_name(const msk_model *m, int k) { return m->coords[k].name; }
+static int body_name(const msk_model *m, int b) { return m->bodies[b].name; }
+
+int msk_path_topology_copy(msk_model *m, const msk_model *generic, msk_error *err)
+{
+    int *coords = malloc(sizeof *coords * (size_t)(generic->nmuscle_coord + 1));
+    int *bodies = malloc(sizeof *bodies * (size_t)(generic->nmuscle_body + 1));
+    int *owner = malloc(sizeof *owner * (size_t)(generic->nmuscle + 1));
+    if (!coords || !bodies || !owner) {
+        free(coords); free(bodies); free(owner);
+        return msk_error_set(err, "out of memory");
+    }
+    int status = map_by_name(generic, generic->muscle_coords, generic->nmuscle_coord, m, coords,
+                             msk_model_coordinate, coord_name, "coordinate", err);
+    if (!status)
+        status = map_by_name(generic, generic->muscle_bodies, generic->nmuscle_body, m, bodies,
+                             msk_model_body, body_name, "body", err);
+    for (int i = 0; i < generic->nmuscle && !status; i++) {
+        owner[i] = msk_model_muscle(m, MSK_NAME(generic, generic->muscles[i].name));
+        if (owner[i] < 0)
+            status = msk_error_set(err, "muscle '%s' of the generic model is not in the model",
+                                   MSK_NAME(generic, generic->muscles[i].name));
+    }
+    if (!status && generic->nmuscle != m->nmuscle)
+        status = msk_error_set(err, "the model has %d muscles, the generic model %d", m->nmuscle,
+                               generic->nmuscle);
+    if (status) { free(coords); free(bodies); free(owner); return MSK_FAIL; }
+    for (int i = 0; i < generic->nmuscle; i++) {
+        const msk_muscle *g = &generic->muscles[i];
+        msk_muscle *mu = &m->muscles[owner[i]];
+        mu->coord_adr = g->coord_adr;
+        mu->ncoord = g->ncoord;
+        mu->body_adr = g->body_adr;
+        mu->nbody = g->nbody;
+    }
+    free(m->muscle_coords);
+    free(m->muscle_bodies);
+    m->muscle_coords = coords;
+    m->muscle_bodies = bodies;
+    m->nmuscle_coord = generic->nmuscle_coord;
+    m->nmuscle_body = generic->nmuscle_body;
+    free(owner);
     return MSK_OK;
 }

@@ -33,6 +33,12 @@ double msk_path_velocity(const msk_model *m, const msk_data *d, int muscle);
  * scaled copies keep it. */
 int msk_path_topology(msk_model *m, msk_error *err);
 
+/* Replaces m's muscle topology by that of `generic` (matched by muscle,
+ * coordinate and body names). Spec 3b defines the topology on the generic
+ * model, so a model read from a scaled file, whose moment arms at the default
+ * pose differ, adopts the generic model's lists this way. */
+int msk_path_topology_copy(msk_model *m, const msk_model *generic, msk_error *err);
+
 #ifdef __cplusplus
 }
 #endif

@@ -1,2 +1,4 @@
-# Benchmarks: programs that print measured numbers beside their baselines
-# (geometry evaluation speed, network evaluation speed). None yet.
+# Benchmarks: programs that print measured numbers beside their baselines or
+# targets in one run. Not part of ctest (no timed assertions in tests).
+add_executable(bench_geometry bench_geometry.c)
+target_link_libraries(bench_geometry PRIVATE msk)

@@ -37,37 +37,57 @@ static void point_location(const msk_model *m, const msk_path_point *pt,
     }
 }
 
-/* dp/dq_k in ground of a path point at ground position p. */
-static void point_derivative(const msk_model *m, const msk_data *d,
-                             const msk_path_point *pt, const double p[3],
-                             const double dloc[3], int k, double out[3])
+/* Rigid part of dp/dq_k for a point at ground position p on a body that k
+ * moves: the coordinate's twist evaluated at p. */
+static double twist_along(const msk_data *d, int k, const double p[3], const double u[3])
 {
-    out[0] = out[1] = out[2] = 0.0;
-    if (m->body_coord[(size_t)pt->body * m->ncoord + k]) {
-        const double *w = d->coord_w + 3 * k, *v = d->coord_v + 3 * k;
-        out[0] = v[0] + w[1] * p[2] - w[2] * p[1];
-        out[1] = v[1] + w[2] * p[0] - w[0] * p[2];
-        out[2] = v[2] + w[0] * p[1] - w[1] * p[0];
-    }
-    if (pt->type == MSK_POINT_MOVING) {
-        const double *R = d->body_rot + 9 * pt->body;
-        for (int a = 0; a < 3; a++) {
-            if (pt->move_coord[a] != k || dloc[a] == 0.0) continue;
-            for (int e = 0; e < 3; e++) out[e] += R[3 * e + a] * dloc[a];
-        }
-    }
+    const double *w = d->coord_w + 3 * k, *v = d->coord_v + 3 * k;
+    double jx = v[0] + w[1] * p[2] - w[2] * p[1];
+    double jy = v[1] + w[2] * p[0] - w[0] * p[2];
+    double jz = v[2] + w[0] * p[1] - w[1] * p[0];
+    return u[0] * jx + u[1] * jy + u[2] * jz;
 }
 
-/* Contribution of one straight segment to dl/dq_k (u: unit vector a -> b). */
-static double segment_derivative(const msk_model *m, const msk_data *d,
-                                 const msk_path_point *pa, const double *xa, const double *dla,
-                                 const msk_path_point *pb, const double *xb, const double *dlb,
+/* u . (R_body * dloc/dq_k) for a moving point whose axes follow k. */
+static double moving_along(const msk_data *d, const msk_path_point *pt, const double dloc[3],
+                           int k, const double u[3])
+{
+    double s = 0.0;
+    const double *R = d->body_rot + 9 * pt->body;
+    for (int a = 0; a < 3; a++)
+        if (pt->move_coord[a] == k && dloc[a] != 0.0)
+            s += (u[0] * R[a] + u[1] * R[3 + a] + u[2] * R[6 + a]) * dloc[a];
+    return s;
+}
+
+/* An active path point during evaluation. */
+typedef struct path_node {
+    const msk_path_point *pt;
+    const unsigned char *moves; /* body_coord row of its body */
+    const double *x;            /* ground position */
+    double dloc[3];             /* moving point: d(location)/dq per axis */
+} path_node;
+
+/* d(segment length)/dq_k for the segment a -> b with unit vector u. When k
+ * moves both ends rigidly the segment turns as a whole (x_b - x_a is along
+ * u), so only ends that k moves alone, and moving points, contribute. */
+static double segment_derivative(const msk_data *d, const path_node *a, const path_node *b,
                                  const double u[3], int k)
 {
-    double ja[3], jb[3];
-    point_derivative(m, d, pa, xa, dla, k, ja);
-    point_derivative(m, d, pb, xb, dlb, k, jb);
-    return u[0] * (jb[0] - ja[0]) + u[1] * (jb[1] - ja[1]) + u[2] * (jb[2] - ja[2]);
+    double s = 0.0;
+    if (a->moves[k] != b->moves[k])
+        s = b->moves[k] ? twist_along(d, k, b->x, u) : -twist_along(d, k, a->x, u);
+    if (b->pt->type == MSK_POINT_MOVING) s += moving_along(d, b->pt, b->dloc, k, u);
+    if (a->pt->type == MSK_POINT_MOVING) s -= moving_along(d, a->pt, a->dloc, k, u);
+    return s;
+}
+
+static void body_point(const msk_data *d, int b, const double p[3], double out[3])
+{
+    const double *R = d->body_rot + 9 * b, *o = d->body_pos + 3 * b;
+    out[0] = R[0] * p[0] + R[1] * p[1] + R[2] * p[2] + o[0];
+    out[1] = R[3] * p[0] + R[4] * p[1] + R[5] * p[2] + o[1];
+    out[2] = R[6] * p[0] + R[7] * p[1] + R[8] * p[2] + o[2];
 }
 
 double msk_path_length(const msk_model *m, msk_data *d, int muscle, int ncoord,
@@ -75,31 +95,34 @@ double msk_path_length(const msk_model *m, msk_data *d, int muscle, int ncoord,
 {
     const msk_muscle *mu = &m->muscles[muscle];
     for (int c = 0; c < ncoord; c++) moment_arms[c] = 0.0;
-    double length = 0.0, prev_dloc[3] = {0, 0, 0};
-    const msk_path_point *prev = NULL;
-    const double *prev_x = NULL;
+    double length = 0.0;
+    path_node nodes[2];
+    int have_prev = 0;
     for (int i = 0; i < mu->npoint; i++) {
         int ip = mu->point_adr + i;
         const msk_path_point *pt = &m->points[ip];
-        double *x = d->point_pos + 3 * ip, loc[3], dloc[3];
         d->point_active[ip] = (unsigned char)point_is_active(pt, d->q);
         if (!d->point_active[ip]) continue;
-        point_location(m, pt, d->q, loc, dloc);
-        msk_body_point(d, pt->body, loc, x);
-        if (prev) {
-            double u[3] = {x[0] - prev_x[0], x[1] - prev_x[1], x[2] - prev_x[2]};
+        path_node *cur = &nodes[have_prev ? 1 : 0];
+        double loc[3], *x = d->point_pos + 3 * ip;
+        point_location(m, pt, d->q, loc, cur->dloc);
+        body_point(d, pt->body, loc, x);
+        cur->pt = pt;
+        cur->moves = m->body_coord + (size_t)pt->body * m->ncoord;
+        cur->x = x;
+        if (have_prev) {
+            const path_node *prev = &nodes[0];
+            double u[3] = {x[0] - prev->x[0], x[1] - prev->x[1], x[2] - prev->x[2]};
             double len = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
             length += len;
             if (len > 0.0) {
                 for (int e = 0; e < 3; e++) u[e] /= len;
                 for (int c = 0; c < ncoord; c++)
-                    moment_arms[c] -= segment_derivative(m, d, prev, prev_x, prev_dloc,
-                                                         pt, x, dloc, u, coords[c]);
+                    moment_arms[c] -= segment_derivative(d, prev, cur, u, coords[c]);
             }
+            nodes[0] = nodes[1];
         }
-        prev = pt;
-        prev_x = x;
-        memcpy(prev_dloc, dloc, sizeof dloc);
+        have_prev = 1;
     }
     return length;
 }

@@ -7,3 +7,15 @@ target_include_directories(msk
   PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(msk PUBLIC LibXml2::LibXml2 m OpenMP::OpenMP_C)
+
+# dataset.c: serial HDF5 (the top level sets HDF5_PREFER_PARALLEL OFF; found
+# again here so core/ states its own dependency). The headers stay private:
+# msk/dataset.h does not include hdf5.h.
+find_package(HDF5 REQUIRED COMPONENTS C)
+if(TARGET hdf5::hdf5)
+  target_link_libraries(msk PRIVATE hdf5::hdf5)
+else()
+  target_include_directories(msk PRIVATE ${HDF5_C_INCLUDE_DIRS})
+  target_compile_definitions(msk PRIVATE ${HDF5_C_DEFINITIONS})
+  target_link_libraries(msk PRIVATE ${HDF5_C_LIBRARIES})
+endif()

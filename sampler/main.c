@@ -6,7 +6,9 @@
  *
  * --generic: take each muscle's coordinates and bodies from the generic model
  * (spec 3b) when M is a scaled model.
- *   sampler run | export          (not yet implemented, issue 3)
+ *   sampler run   --model M.osim --out data/NAME.h5 [--models N] [--seed S]
+ *                 [--threads N] [--muscles a,b,...] [--plan PLAN] [--resume] [--force]
+ *   sampler export --data F.h5 --muscle NAME
  *
  * Exit status: 0 success, 1 error (one line on stderr), 2 bad usage or not
  * yet implemented. */
@@ -15,13 +17,22 @@
 #include <string.h>
 
 #include "msk/tsv.h"
+#include "run.h"
 #include "sampler.h"
 
-enum { OPT_MODEL, OPT_SCALES, OPT_MASS, OPT_OUT, OPT_INPUT, OPT_MUSCLES, OPT_GENERIC, NOPT };
+enum {
+    OPT_MODEL, OPT_SCALES, OPT_MASS, OPT_OUT, OPT_INPUT, OPT_MUSCLES, OPT_GENERIC,
+    OPT_MODELS, OPT_SEED, OPT_THREADS, OPT_PLAN, OPT_DATA, OPT_MUSCLE,
+    OPT_RESUME, OPT_FORCE, /* flags: no value */
+    NOPT
+};
+#define FLAGS (BIT(OPT_RESUME) | BIT(OPT_FORCE))
 #define BIT(o) (1u << (o))
 
 static const char *const option_names[NOPT] = {
     "--model", "--scales", "--mass", "--out", "--input", "--muscles", "--generic",
+    "--models", "--seed", "--threads", "--plan", "--data", "--muscle",
+    "--resume", "--force",
 };
 
 enum { EXIT_ERROR = 1, EXIT_USAGE = 2 };
@@ -58,6 +69,41 @@ static int run_eval(const char *const *opt, msk_error *err)
                         opt[OPT_MUSCLES], stdout, err) ? EXIT_ERROR : 0;
 }
 
+/* A whole number in [lo, hi] from an option value. */
+static int parse_count(const char *name, const char *value, double lo, double hi, double *out)
+{
+    if (msk_parse_double(value, out) || *out < lo || *out > hi || *out != (double)(long long)*out) {
+        fprintf(stderr, "sampler: %s: '%s' is not a whole number in [%.0f, %.0f]\n", name, value, lo, hi);
+        return EXIT_USAGE;
+    }
+    return 0;
+}
+
+static int run_run(const char *const *opt, msk_error *err)
+{
+    run_options o = {opt[OPT_MODEL], opt[OPT_OUT], opt[OPT_PLAN], opt[OPT_MUSCLES], 0, 0, 1,
+                     opt[OPT_RESUME] != NULL, opt[OPT_FORCE] != NULL};
+    double v;
+    if (opt[OPT_MODELS]) {
+        if (parse_count("--models", opt[OPT_MODELS], 1, 1e6, &v)) return EXIT_USAGE;
+        o.nmodel = (int)v;
+    }
+    if (opt[OPT_THREADS]) {
+        if (parse_count("--threads", opt[OPT_THREADS], 1, 1024, &v)) return EXIT_USAGE;
+        o.threads = (int)v;
+    }
+    if (opt[OPT_SEED]) {
+        if (parse_count("--seed", opt[OPT_SEED], 0, 9007199254740992.0, &v)) return EXIT_USAGE;
+        o.seed = (uint64_t)v;
+    }
+    return sampler_run(&o, err) ? EXIT_ERROR : 0;
+}
+
+static int run_export(const char *const *opt, msk_error *err)
+{
+    return sampler_export(opt[OPT_DATA], opt[OPT_MUSCLE], stdout, err) ? EXIT_ERROR : 0;
+}
+
 static const command commands[] = {
     {"info", "--model M.osim [--generic G.osim]", BIT(OPT_MODEL) | BIT(OPT_GENERIC),
      BIT(OPT_MODEL), run_info},
@@ -67,9 +113,14 @@ static const command commands[] = {
     {"eval", "--model M.osim --input IN.tsv [--muscles a,b,...] [--generic G.osim]",
      BIT(OPT_MODEL) | BIT(OPT_INPUT) | BIT(OPT_MUSCLES) | BIT(OPT_GENERIC),
      BIT(OPT_MODEL) | BIT(OPT_INPUT), run_eval},
-    /* Placeholders (run == NULL): they say so and exit 2. */
-    {"run", "(not yet implemented, issue 3)", 0, 0, NULL},
-    {"export", "(not yet implemented, issue 3)", 0, 0, NULL},
+    {"run",
+     "--model M.osim --out data/NAME.h5 [--models N] [--seed S] [--threads N] [--muscles a,b,...] "
+     "[--plan PLAN] [--resume] [--force]",
+     BIT(OPT_MODEL) | BIT(OPT_OUT) | BIT(OPT_MODELS) | BIT(OPT_SEED) | BIT(OPT_THREADS) |
+         BIT(OPT_MUSCLES) | BIT(OPT_PLAN) | BIT(OPT_RESUME) | BIT(OPT_FORCE),
+     BIT(OPT_MODEL) | BIT(OPT_OUT), run_run},
+    {"export", "--data F.h5 --muscle NAME", BIT(OPT_DATA) | BIT(OPT_MUSCLE),
+     BIT(OPT_DATA) | BIT(OPT_MUSCLE), run_export},
 };
 #define NCOMMAND (sizeof commands / sizeof commands[0])
 
@@ -112,6 +163,11 @@ static int parse_options(const command *c, int argc, char **argv,
             return usage_error(c, "unexpected argument", arg);
         if (opt[o])
             return usage_error(c, "option given twice:", option_names[o]);
+        if (FLAGS & BIT(o)) {
+            if (eq) return usage_error(c, "takes no value:", option_names[o]);
+            opt[o] = "1";
+            continue;
+        }
         const char *value = eq ? eq + 1 : (i + 1 < argc ? argv[++i] : NULL);
         /* An empty value or the next option is a forgotten value, not a file
            name. */
@@ -151,10 +207,6 @@ int main(int argc, char **argv)
     if (!c) {
         fprintf(stderr, "sampler: unknown command '%s'\n", argv[1]);
         usage(stderr);
-        return EXIT_USAGE;
-    }
-    if (!c->run) {
-        fprintf(stderr, "sampler %s: not yet implemented (issue 3)\n", c->name);
         return EXIT_USAGE;
     }
     const char *opt[NOPT] = {0};

@@ -14,17 +14,34 @@ foreach(source ${MSK_C_TESTS})
   target_compile_definitions(${name} PRIVATE MSK_SHARED_DEFAULT="${MSK_SHARED}")
   add_test(NAME ${name} COMMAND ${name})
 endforeach()
+# test_dataset also makes foreign and edited HDF5 files with the HDF5 API.
+if(TARGET hdf5::hdf5)
+  target_link_libraries(test_dataset PRIVATE hdf5::hdf5)
+else()
+  target_include_directories(test_dataset PRIVATE ${HDF5_C_INCLUDE_DIRS})
+  target_link_libraries(test_dataset PRIVATE ${HDF5_C_LIBRARIES})
+endif()
 
 # Comparison tools used by the script tests.
-foreach(tool tsv_compare osim_compare)
+foreach(tool tsv_compare osim_compare dataset_check)
   add_executable(${tool} ${tool}.c)
   target_link_libraries(${tool} PRIVATE msk)
 endforeach()
 
 find_program(BASH bash REQUIRED)
 
+# sampler run / export: determinism, kill + resume, round trip through eval,
+# bounds and uniformity, h5dump, damaged files.
+add_test(NAME sampler_run
+         COMMAND ${BASH} ${CMAKE_CURRENT_SOURCE_DIR}/sampler_run.sh $<TARGET_FILE:sampler>
+                 $<TARGET_FILE:tsv_compare> $<TARGET_FILE:dataset_check>)
+
 add_test(NAME sampler_cli
          COMMAND ${BASH} ${CMAKE_CURRENT_SOURCE_DIR}/sampler_cli.sh $<TARGET_FILE:sampler>)
+# Broken variants of the shared model and bad TSV inputs: exit 1, one line
+# naming file and line, never a crash.
+add_test(NAME bad_osim
+         COMMAND ${BASH} ${CMAKE_CURRENT_SOURCE_DIR}/bad_osim.sh $<TARGET_FILE:sampler>)
 
 # One test per muscle of the OpenSim 4.3 reference data.
 set(MSK_REFERENCE_DIR "${MSK_SHARED}/reference/opensim43")

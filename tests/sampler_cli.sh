@@ -9,36 +9,7 @@ shared=${MSK_SHARED:-../shared}
 model=$shared/models/Hamner_modified.osim
 tmp=$(mktemp -d "${TMPDIR:-/tmp}/sampler_cli.XXXXXX")
 trap 'rm -rf "$tmp"' EXIT
-failures=0
-passes=0
-
-fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
-
-# expect STATUS REGEX CMD...: exit status STATUS; for non-zero statuses stderr
-# must be exactly one line matching REGEX (empty REGEX: not checked).
-expect() {
-    local want=$1 regex=$2
-    shift 2
-    "$@" >"$tmp/out" 2>"$tmp/err"
-    local got=$?
-    if [[ $got != "$want" ]]; then
-        fail "$* -> exit $got, expected $want; stderr: $(head -c 500 "$tmp/err")"
-        return
-    fi
-    if [[ -n $regex ]]; then
-        local lines
-        lines=$(wc -l <"$tmp/err")
-        if [[ $want == 1 && $lines != 1 ]]; then
-            fail "$* -> $lines lines on stderr, expected 1: $(head -c 500 "$tmp/err")"
-            return
-        fi
-        if ! grep -Eq -- "$regex" "$tmp/err"; then
-            fail "$* -> stderr does not match /$regex/: $(head -c 500 "$tmp/err")"
-            return
-        fi
-    fi
-    passes=$((passes + 1))
-}
+source "$(dirname "$0")/expect.sh"
 
 # ---- usage and placeholders ------------------------------------------------
 expect 2 usage "$sampler"
@@ -56,8 +27,10 @@ expect 2 "missing option --input" "$sampler" eval --model "$model"
 expect 2 "missing option --out" "$sampler" scale --model "$model" --scales x
 expect 2 "not a positive number" "$sampler" scale --model "$model" --scales x --out y --mass abc
 expect 2 "not a positive number" "$sampler" scale --model "$model" --scales x --out y --mass -70
-expect 2 "sampler run: not yet implemented \(issue 3\)" "$sampler" run
-expect 2 "sampler export: not yet implemented \(issue 3\)" "$sampler" export --model x
+expect 2 "missing option --model" "$sampler" run --out x.h5
+expect 2 "missing option --data" "$sampler" export --muscle x
+expect 2 "takes no value: --force" "$sampler" run --model x --out y --force=1
+expect 2 "--threads: '0' is not a whole number" "$sampler" run --model x --out y --threads 0
 
 # ---- bad files -----------------------------------------------------------
 expect 1 "/nonexistent.osim" "$sampler" info --model /nonexistent.osim
@@ -159,5 +132,4 @@ printf 'body\tx\ty\tz\nnobody\t1\t1\t1\n' >"$tmp/badscale.tsv"
 expect 1 "badscale.tsv" "$sampler" scale --model "$model" --scales "$tmp/badscale.tsv" --out "$tmp/x.osim"
 [[ ! -e $tmp/x.osim ]] || fail "scale wrote output despite an error"
 
-echo "$passes passed, $failures failed"
-[[ $failures == 0 ]]
+summary

@@ -198,6 +198,28 @@ void msk_kinematics(const msk_model *m, msk_data *d)
         joint_kinematics(m, &m->joints[m->joint_order[o]], d);
 }
 
+int msk_kinematics_chain(const msk_model *m, int nbody, const int *bodies, int *joints)
+{
+    unsigned char *needed = calloc((size_t)m->nbody + 1, 1);
+    if (!needed) return -1;
+    for (int i = 0; i < nbody; i++)
+        for (int b = bodies[i]; b > 0; b = m->bodies[b].parent) needed[b] = 1;
+    int n = 0;
+    for (int o = 0; o < m->njoint; o++) {
+        int j = m->joint_order[o];
+        if (needed[m->joints[j].child_body]) joints[n++] = j;
+    }
+    free(needed);
+    return n;
+}
+
+void msk_kinematics_joints(const msk_model *m, msk_data *d, int njoint, const int *joints)
+{
+    memcpy(d->body_rot, identity, sizeof identity);
+    d->body_pos[0] = d->body_pos[1] = d->body_pos[2] = 0.0;
+    for (int i = 0; i < njoint; i++) joint_kinematics(m, &m->joints[joints[i]], d);
+}
+
 void msk_body_point(const msk_data *d, int b, const double p[3], double out[3])
 {
     mat_vec(d->body_rot + 9 * b, p, out);

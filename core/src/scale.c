@@ -172,8 +172,12 @@ msk_model *msk_scale(const msk_model *model, const double *factors,
 
 static int parse_axis_row(const msk_tsv *t, int row, double *f, msk_error *err)
 {
-    for (int i = 0; i < 3; i++)
+    for (int i = 0; i < 3; i++) {
         if (msk_tsv_number(t, row, i + 1, &f[i], err)) return MSK_FAIL;
+        if (f[i] == 0.0)
+            return msk_error_set(err, "%s:%d: column '%s': a scale factor must be non-zero", t->name,
+                                 t->line[row], t->header[i + 1]);
+    }
     return MSK_OK;
 }
 

@@ -38,6 +38,16 @@ void msk_data_default_pose(const msk_model *m, msk_data *d);
 /* Body poses and coordinate twists from d->q. */
 void msk_kinematics(const msk_model *m, msk_data *d);
 
+/* The joints that place the given bodies in ground, parents first (in
+ * m->joint_order order); joints must hold m->njoint entries. Returns the
+ * count. */
+int msk_kinematics_chain(const msk_model *m, int nbody, const int *bodies, int *joints);
+
+/* Kinematics of those joints only (from msk_kinematics_chain): enough for
+ * the paths on those bodies, cheaper than all joints. Other bodies keep
+ * whatever poses they had. */
+void msk_kinematics_joints(const msk_model *m, msk_data *d, int njoint, const int *joints);
+
 /* Position in ground of point p (body frame) on body b, after msk_kinematics. */
 void msk_body_point(const msk_data *d, int b, const double p[3], double out[3]);
 

@@ -1,0 +1,289 @@
+/* plan.c - reading sampling plans: one directive per line, '#' comments.
+ *
+ *   models N
+ *   factors LO HI                 every factor U(LO, HI)
+ *   group NAME BODY [BODY ...]    bodies sharing one factor triple
+ *   range COORD LO HI UNIT        UNIT deg, rad or m; COORD may end in '*'
+ *   samples NCOORD COUNT          NCOORD 1, 2 or 3 (= 3 or more)
+ */
+#define _POSIX_C_SOURCE 200809L
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "msk/tsv.h"
+#include "plan.h"
+
+const char sampler_default_plan[] =
+    "# morphosim sampling plan: the paper's (2000 models, factors U(0.8, 1.2),\n"
+    "# 18 bodies x 3 axes, running ranges of the reference implementation)\n"
+    "models 2000\n"
+    "factors 0.8 1.2\n"
+    "group pelvis pelvis\n"
+    "group torso torso\n"
+    "group femur_r femur_r\n"
+    "group tibia_r tibia_r\n"
+    "group talus_r talus_r\n"
+    "group calcn_r calcn_r\n"
+    "group toes_r toes_r\n"
+    "group humerus_r humerus_r\n"
+    "group radiusulnar_r ulna_r radius_r\n"
+    "group hand_r hand_r\n"
+    "group femur_l femur_l\n"
+    "group tibia_l tibia_l\n"
+    "group talus_l talus_l\n"
+    "group calcn_l calcn_l\n"
+    "group toes_l toes_l\n"
+    "group humerus_l humerus_l\n"
+    "group radiusulnar_l ulna_l radius_l\n"
+    "group hand_l hand_l\n"
+    "range hip_flexion_* -30 70 deg\n"
+    "range hip_adduction_* -20 20 deg\n"
+    "range hip_rotation_* -20 35 deg\n"
+    "range knee_angle_* -120 10 deg\n"
+    "range ankle_angle_* -50 50 deg\n"
+    "range subtalar_angle_* -35 35 deg\n"
+    "range mtp_angle_* -10 60 deg\n"
+    "range lumbar_extension -45 45 deg\n"
+    "range lumbar_bending -45 45 deg\n"
+    "range lumbar_rotation -45 45 deg\n"
+    "samples 1 20000\n"
+    "samples 2 82000\n"
+    "samples 3 200000\n";
+
+#define MAX_WORDS 64
+
+typedef struct plan_reader {
+    const char *file;   /* for messages */
+    int line;
+    int groups_replaced;
+    const msk_model *m;
+} plan_reader;
+
+static int split_words(char *s, char **words)
+{
+    int n = 0;
+    for (char *tok = strtok(s, " \t\r"); tok && n < MAX_WORDS; tok = strtok(NULL, " \t\r"))
+        words[n++] = tok;
+    return n;
+}
+
+static int number(const plan_reader *r, const char *word, double *v, msk_error *err)
+{
+    if (msk_parse_double(word, v))
+        return msk_error_set(err, "%s:%d: '%s' is not a finite number", r->file, r->line, word);
+    return MSK_OK;
+}
+
+static int count(const plan_reader *r, const char *word, long *v, msk_error *err)
+{
+    double d;
+    if (number(r, word, &d, err)) return MSK_FAIL;
+    if (d < 1 || d > 1e9 || d != floor(d))
+        return msk_error_set(err, "%s:%d: '%s' is not a count between 1 and 1e9", r->file, r->line, word);
+    *v = (long)d;
+    return MSK_OK;
+}
+
+static void drop_groups(sampler_plan *p, int nbody)
+{
+    for (int g = 0; g < p->ngroup; g++) free(p->group_names[g]);
+    p->ngroup = 0;
+    for (int b = 0; b < nbody; b++) p->body_group[b] = -1;
+}
+
+static int add_group(plan_reader *r, sampler_plan *p, char **w, int n, msk_error *err)
+{
+    if (n < 3) return msk_error_set(err, "%s:%d: group needs a name and at least one body", r->file, r->line);
+    if (!r->groups_replaced) {
+        drop_groups(p, r->m->nbody);
+        r->groups_replaced = 1;
+    }
+    for (int g = 0; g < p->ngroup; g++)
+        if (strcmp(p->group_names[g], w[1]) == 0)
+            return msk_error_set(err, "%s:%d: group '%s' defined twice", r->file, r->line, w[1]);
+    for (int i = 2; i < n; i++) {
+        int b = msk_model_body(r->m, w[i]);
+        if (b <= 0) return msk_error_set(err, "%s:%d: group '%s': unknown body '%s'", r->file, r->line, w[1], w[i]);
+        if (p->body_group[b] >= 0)
+            return msk_error_set(err, "%s:%d: body '%s' is already in group '%s'", r->file, r->line, w[i],
+                                 p->group_names[p->body_group[b]]);
+        p->body_group[b] = p->ngroup;
+    }
+    char **names = realloc(p->group_names, sizeof *names * (size_t)(p->ngroup + 1));
+    if (!names) return msk_error_set(err, "out of memory");
+    p->group_names = names;
+    if (!(names[p->ngroup] = strdup(w[1]))) return msk_error_set(err, "out of memory");
+    p->ngroup++;
+    return MSK_OK;
+}
+
+static int name_matches(const char *pattern, const char *name)
+{
+    size_t n = strlen(pattern);
+    if (n > 0 && pattern[n - 1] == '*') return strncmp(pattern, name, n - 1) == 0;
+    return strcmp(pattern, name) == 0;
+}
+
+static int add_range(const plan_reader *r, sampler_plan *p, char **w, int n, msk_error *err)
+{
+    double lo, hi, unit;
+    if (n != 5) return msk_error_set(err, "%s:%d: expected 'range COORDINATE LO HI deg|rad|m'", r->file, r->line);
+    if (number(r, w[2], &lo, err) || number(r, w[3], &hi, err)) return MSK_FAIL;
+    if (strcmp(w[4], "deg") == 0) unit = acos(-1.0) / 180.0;
+    else if (strcmp(w[4], "rad") == 0 || strcmp(w[4], "m") == 0) unit = 1.0;
+    else return msk_error_set(err, "%s:%d: unit '%s' is not deg, rad or m", r->file, r->line, w[4]);
+    if (!(lo < hi)) return msk_error_set(err, "%s:%d: range needs LO < HI", r->file, r->line);
+    int matched = 0;
+    for (int k = 0; k < r->m->ncoord; k++)
+        if (name_matches(w[1], MSK_NAME(r->m, r->m->coords[k].name))) {
+            p->range_lo[k] = lo * unit;
+            p->range_hi[k] = hi * unit;
+            p->has_range[k] = 1;
+            matched++;
+        }
+    if (!matched) return msk_error_set(err, "%s:%d: no coordinate matches '%s'", r->file, r->line, w[1]);
+    return MSK_OK;
+}
+
+static int directive(plan_reader *r, sampler_plan *p, char **w, int n, msk_error *err)
+{
+    if (strcmp(w[0], "models") == 0 && n == 2) {
+        long v;
+        if (count(r, w[1], &v, err)) return MSK_FAIL;
+        if (v > 1000000) return msk_error_set(err, "%s:%d: at most 1000000 models", r->file, r->line);
+        p->nmodel = (int)v;
+        return MSK_OK;
+    }
+    if (strcmp(w[0], "factors") == 0 && n == 3) {
+        if (number(r, w[1], &p->factor_lo, err) || number(r, w[2], &p->factor_hi, err)) return MSK_FAIL;
+        if (!(p->factor_lo > 0 && p->factor_lo <= p->factor_hi))
+            return msk_error_set(err, "%s:%d: factors need 0 < LO <= HI", r->file, r->line);
+        return MSK_OK;
+    }
+    if (strcmp(w[0], "samples") == 0 && n == 3) {
+        long k;
+        if (count(r, w[1], &k, err)) return MSK_FAIL;
+        if (k > 3) return msk_error_set(err, "%s:%d: samples NCOORD must be 1, 2 or 3", r->file, r->line);
+        return count(r, w[2], &p->samples[k - 1], err);
+    }
+    if (strcmp(w[0], "group") == 0) return add_group(r, p, w, n, err);
+    if (strcmp(w[0], "range") == 0) return add_range(r, p, w, n, err);
+    return msk_error_set(err, "%s:%d: unknown or malformed directive '%s'", r->file, r->line, w[0]);
+}
+
+static int parse_text(plan_reader *r, sampler_plan *p, char *text, msk_error *err)
+{
+    char *save = NULL;
+    r->line = 0;
+    for (char *line = text; line; line = save) {
+        save = strchr(line, '\n');
+        if (save) *save++ = '\0';
+        r->line++;
+        char *hash = strchr(line, '#');
+        if (hash) *hash = '\0';
+        char *words[MAX_WORDS];
+        int n = split_words(line, words);
+        if (n == MAX_WORDS) return msk_error_set(err, "%s:%d: too many words", r->file, r->line);
+        if (n > 0 && directive(r, p, words, n, err)) return MSK_FAIL;
+    }
+    return MSK_OK;
+}
+
+static char *read_text(const char *path, msk_error *err)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f) { msk_error_set(err, "%s: cannot open", path); return NULL; }
+    char *buf = NULL;
+    size_t size = 0, cap = 0, n;
+    char chunk[4096];
+    while ((n = fread(chunk, 1, sizeof chunk, f)) > 0) {
+        if (size + n + 1 > cap || !buf) {
+            cap = 2 * (size + n + 1);
+            char *nb = realloc(buf, cap);
+            if (!nb || cap > (1u << 24)) { free(nb ? nb : buf); fclose(f); msk_error_set(err, "%s: too large", path); return NULL; }
+            buf = nb;
+        }
+        memcpy(buf + size, chunk, n);
+        size += n;
+    }
+    fclose(f);
+    if (!buf && !(buf = malloc(1))) { msk_error_set(err, "out of memory"); return NULL; }
+    buf[size] = '\0';
+    if (strlen(buf) != size) { free(buf); msk_error_set(err, "%s: NUL byte in text", path); return NULL; }
+    return buf;
+}
+
+/* The effective plan as plan-file text, stored in the dataset. */
+static int write_text(sampler_plan *p, const msk_model *m, msk_error *err)
+{
+    char *buf = NULL;
+    size_t size = 0;
+    FILE *f = open_memstream(&buf, &size);
+    if (!f) return msk_error_set(err, "out of memory");
+    fprintf(f, "models %d\nfactors %.17g %.17g\n", p->nmodel, p->factor_lo, p->factor_hi);
+    for (int g = 0; g < p->ngroup; g++) {
+        fprintf(f, "group %s", p->group_names[g]);
+        for (int b = 1; b < m->nbody; b++)
+            if (p->body_group[b] == g) fprintf(f, " %s", MSK_NAME(m, m->bodies[b].name));
+        fputc('\n', f);
+    }
+    for (int k = 0; k < m->ncoord; k++)
+        if (p->has_range[k])
+            fprintf(f, "range %s %.17g %.17g rad\n", MSK_NAME(m, m->coords[k].name), p->range_lo[k], p->range_hi[k]);
+    for (int k = 0; k < 3; k++) fprintf(f, "samples %d %ld\n", k + 1, p->samples[k]);
+    fclose(f);
+    p->text = buf;
+    return buf ? MSK_OK : msk_error_set(err, "out of memory");
+}
+
+int sampler_plan_load(sampler_plan *p, const char *path, const msk_model *m, msk_error *err)
+{
+    memset(p, 0, sizeof *p);
+    p->body_group = malloc(sizeof *p->body_group * (size_t)m->nbody);
+    p->range_lo = calloc((size_t)m->ncoord + 1, sizeof *p->range_lo);
+    p->range_hi = calloc((size_t)m->ncoord + 1, sizeof *p->range_hi);
+    p->has_range = calloc((size_t)m->ncoord + 1, 1);
+    char *text = strdup(sampler_default_plan);
+    if (!p->body_group || !p->range_lo || !p->range_hi || !p->has_range || !text) {
+        free(text);
+        return msk_error_set(err, "out of memory");
+    }
+    for (int b = 0; b < m->nbody; b++) p->body_group[b] = -1;
+    plan_reader r = {"built-in plan", 0, 1, m};
+    int status = parse_text(&r, p, text, err);
+    free(text);
+    if (status == MSK_OK && path) {
+        text = read_text(path, err);
+        plan_reader user = {path, 0, 0, m};
+        status = text ? parse_text(&user, p, text, err) : MSK_FAIL;
+        free(text);
+    }
+    return status ? MSK_FAIL : write_text(p, m, err);
+}
+
+void sampler_plan_free(sampler_plan *p)
+{
+    for (int g = 0; g < p->ngroup; g++) free(p->group_names[g]);
+    free(p->group_names);
+    free(p->body_group);
+    free(p->range_lo);
+    free(p->range_hi);
+    free(p->has_range);
+    free(p->text);
+    memset(p, 0, sizeof *p);
+}
+
+int sampler_plan_set_models(sampler_plan *p, const msk_model *m, int nmodel, msk_error *err)
+{
+    p->nmodel = nmodel;
+    free(p->text);
+    p->text = NULL;
+    return write_text(p, m, err);
+}
+
+long sampler_plan_samples(const sampler_plan *p, int ncoord)
+{
+    return p->samples[ncoord >= 3 ? 2 : (ncoord < 1 ? 0 : ncoord - 1)];
+}

@@ -16,6 +16,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "msk/dataset.h"
 #include "msk/tsv.h"
 #include "run.h"
 #include "sampler.h"
@@ -191,6 +192,7 @@ static const command *find_command(const char *name)
 
 int main(int argc, char **argv)
 {
+    msk_dataset_quiet_exit();
     if (argc < 2) {
         usage(stderr);
         return EXIT_USAGE;

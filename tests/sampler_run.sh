@@ -84,7 +84,9 @@ fi
 # ---- damaged and foreign files ---------------------------------------------
 head -c $(($(stat -c %s "$tmp/a.h5") / 2)) "$tmp/a.h5" >"$tmp/half.h5"
 echo "not hdf5" >"$tmp/text.h5"
-for bad in half text; do
+cp "$tmp/a.h5" "$tmp/flip.h5"   # metadata overwritten: checksums fail
+head -c 200 /dev/zero | tr '\0' '\377' | dd of="$tmp/flip.h5" bs=1 seek=800 conv=notrunc status=none
+for bad in half text flip; do
     if "$sampler" export --data "$tmp/$bad.h5" --muscle vas_med_l >/dev/null 2>"$tmp/err"; then
         fail "$bad.h5 accepted"
     fi

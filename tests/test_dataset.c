@@ -5,6 +5,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include <hdf5.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -292,54 +293,114 @@ static void write_bytes(const char *path, const unsigned char *buf, size_t size)
     fclose(f);
 }
 
-/* The file must be refused, with its name (and `word`, if any) in the one
- * message line. */
-static void expect_refused(const char *path, const char *word, const char *what)
+/* Runs fn in a child process; fn writes its result line into buf. Returns 0
+ * and the line in msg, or -1 if the child crashed. With exec_out the child
+ * ends by exec of /bin/true, so that neither HDF5's exit handler nor
+ * valgrind's leak check runs in it; otherwise it exits normally, and a crash
+ * in HDF5's exit handler shows here as a signal. */
+static int in_child(void (*fn)(const char *, char *, size_t), const char *arg,
+                    int exec_out, char *msg, size_t size)
 {
-    msk_error err = {"untouched"};
-    msk_dataset *ds = msk_dataset_open(path, &err);
-    TEST_CHECK(ds == NULL, "%s: accepted", what);
-    if (ds) {
-        msk_dataset_close_read(ds);
-        return;
+    int fds[2];
+    fflush(NULL);
+    if (pipe(fds) != 0) {
+        fprintf(stderr, "FAIL: pipe\n");
+        exit(1);
     }
-    TEST_CHECK(strstr(err.message, path) != NULL, "%s: message without the file: %s",
-               what, err.message);
-    TEST_CHECK(!word || strstr(err.message, word) != NULL, "%s: message without '%s': %s",
-               what, word, err.message);
-    TEST_CHECK(strchr(err.message, '\n') == NULL, "%s: message of several lines", what);
-    printf("  %-28s %s\n", what, err.message);
-    if (getenv("COUNT")) { H5I_type_t ts[] = {H5I_FILE, H5I_GROUP, H5I_DATATYPE, H5I_DATASPACE, H5I_DATASET, H5I_ATTR, H5I_GENPROP_LST, H5I_ERROR_STACK, H5I_ERROR_MSG, H5I_ERROR_CLASS}; for (int t = 0; t < 10; t++) { hsize_t n = 0; H5Inmembers(ts[t], &n); printf("%llu ", (unsigned long long)n);} printf("\n"); }
+    pid_t pid = fork();
+    if (pid < 0) {
+        fprintf(stderr, "FAIL: fork\n");
+        exit(1);
+    }
+    if (pid == 0) {
+        close(fds[0]);
+        char result[1100] = "";
+        fn(arg, result, sizeof result);
+        size_t n = strlen(result);
+        if (write(fds[1], result, n) != (ssize_t)n)
+            _exit(3);
+        close(fds[1]);
+        if (exec_out) {
+            execl("/bin/true", "true", (char *)NULL);
+            _exit(0);
+        }
+        exit(0);
+    }
+    close(fds[1]);
+    size_t n = 0;
+    ssize_t got;
+    while (n < size - 1 && (got = read(fds[0], msg + n, size - 1 - n)) > 0)
+        n += (size_t)got;
+    msg[n] = '\0';
+    close(fds[0]);
+    int status = 0;
+    waitpid(pid, &status, 0);
+    if (WIFSIGNALED(status) || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+        snprintf(msg, size, "child %s %d", WIFSIGNALED(status) ? "killed by signal" : "exit",
+                 WIFSIGNALED(status) ? WTERMSIG(status) : WEXITSTATUS(status));
+        return -1;
+    }
+    return 0;
 }
 
-/* Opens a damaged file: either refused with the file named, or accepted and
- * then every row readable or refused. Never a crash; returns 1 if refused. */
-static int open_damaged(const char *path)
+/* Child: opens path and reads every row of every muscle. Result "0" accepted,
+ * "1<message>" refused by open, "2<message>" refused by a read. */
+static void open_and_read(const char *path, char *result, size_t size)
 {
     msk_error err;
     msk_dataset *ds = msk_dataset_open(path, &err);
     if (!ds) {
-        TEST_CHECK(strstr(err.message, path) != NULL, "message without the file: %s",
-                   err.message);
-        return 1;
+        snprintf(result, size, "1%s", err.message);
+        return;
     }
-    int refused = 0;
+    snprintf(result, size, "0");
     for (int i = 0; i < msk_dataset_nmuscle(ds); i++) {
         const msk_dataset_muscle *mu = msk_dataset_muscle_info(ds, i);
         double *in = malloc((size_t)(mu->nsample * mu->nin + 1) * sizeof *in);
         double *out = malloc((size_t)(mu->nsample * mu->nout + 1) * sizeof *out);
         int32_t *model = malloc((size_t)(mu->nsample + 1) * sizeof *model);
-        if (msk_dataset_read_rows(ds, i, 0, mu->nsample, in, out, model, &err)) {
-            TEST_CHECK(strstr(err.message, path) != NULL, "message without the file: %s",
-                       err.message);
-            refused = 1;
-        }
+        if (msk_dataset_read_rows(ds, i, 0, mu->nsample, in, out, model, &err))
+            snprintf(result, size, "2%s", err.message);
         free(in);
         free(out);
         free(model);
     }
     msk_dataset_close_read(ds);
-    return refused;
+}
+
+/* Opens a file in a child and reads it all. Returns 0 accepted, 1 refused by
+ * open, 2 refused by a read, -1 crashed; msg receives the error line.
+ *
+ * A child, because HDF5 1.10.8 leaks an object header when a metadata
+ * checksum fails (HDFGroup/hdf5#3790, fixed in 1.14.5) and then prints
+ * "infinite loop closing library" at exit: that leak must not count against
+ * this test's own valgrind run, and a crash inside HDF5 on a damaged file is
+ * reported as a failure naming the damage. */
+static int probe(const char *path, char *msg, size_t size)
+{
+    char result[1100];
+    if (in_child(open_and_read, path, 1, result, sizeof result) || !result[0]) {
+        snprintf(msg, size, "crashed: %.1000s", result);
+        return -1;
+    }
+    snprintf(msg, size, "%s", result + 1);
+    return result[0] - '0';
+}
+
+/* The file must be refused, with its name (and `word`, if any) in the one
+ * message line. */
+static void expect_refused(const char *path, const char *word, const char *what)
+{
+    char msg[1100];
+    int rc = probe(path, msg, sizeof msg);
+    TEST_CHECK(rc == 1, "%s: %s", what, rc == 0 ? "accepted" : msg);
+    if (rc != 1)
+        return;
+    TEST_CHECK(strstr(msg, path) != NULL, "%s: message without the file: %s", what, msg);
+    TEST_CHECK(!word || strstr(msg, word) != NULL, "%s: message without '%s': %s", what,
+               word, msg);
+    TEST_CHECK(strchr(msg, '\n') == NULL, "%s: message of several lines", what);
+    printf("  %-28s %s\n", what, msg);
 }
 
 /* Copies `from` to `to` and applies an edit with the HDF5 API. */
@@ -393,15 +454,15 @@ static void damaged_files(const char *good)
     write_bytes(path, bytes, 100);
     expect_refused(path, NULL, "first 100 bytes");
 
-    /* The middle of the metadata: the header objects precede the muscle rows.
-       Object headers carry checksums in this file format. */
+    /* The middle third: raw data, and metadata that carries checksums in
+       this file format (raw data has none: damage there cannot be seen). */
     tmp_path(path, sizeof path, "flipped.h5");
     unsigned char *copy = malloc(size);
     memcpy(copy, bytes, size);
-    for (size_t k = size / 2 - 32; k < size / 2 + 32; k++)
+    for (size_t k = size / 3; k < 2 * size / 3; k++)
         copy[k] ^= 0xff;
     write_bytes(path, copy, size);
-    expect_refused(path, NULL, "64 bytes flipped at middle");
+    expect_refused(path, NULL, "middle third flipped");
 
     tmp_path(path, sizeof path, "text.h5");
     const char *text = "muscle\tlength\nvas_med_l\t0.1\n";
@@ -415,14 +476,17 @@ static void damaged_files(const char *good)
     /* Every 61st byte flipped on its own (and the first 64 one by one: the
        superblock): refused or read, never a crash. */
     int tried = 0, refused = 0;
-    size_t kstart = getenv("KSTART") ? (size_t)atol(getenv("KSTART")) : 0, kend = getenv("KEND") ? (size_t)atol(getenv("KEND")) : size;
-    for (size_t k = kstart; k < kend; k += k < 64 ? 1 : 61) {
+    for (size_t k = 0; k < size; k += k < 64 ? 1 : 61) {
         memcpy(copy, bytes, size);
         copy[k] ^= 0x5a;
         write_bytes(path, copy, size);
-        refused += open_damaged(path);
+        char msg[1100];
+        int rc = probe(path, msg, sizeof msg);
+        TEST_CHECK(rc >= 0, "byte %zu flipped: %s", k, msg);
+        TEST_CHECK(rc <= 0 || strstr(msg, path), "byte %zu flipped: message without the file: %s",
+                   k, msg);
+        refused += rc > 0;
         tried++;
-        if (getenv("COUNT")) { H5I_type_t ts[] = {H5I_FILE, H5I_GROUP, H5I_DATATYPE, H5I_DATASPACE, H5I_DATASET, H5I_ATTR, H5I_GENPROP_LST, H5I_ERROR_STACK, H5I_ERROR_MSG, H5I_ERROR_CLASS}; printf("at %zu: ", k); for (int t = 0; t < 10; t++) { hsize_t n = 0; H5Inmembers(ts[t], &n); printf("%llu ", (unsigned long long)n);} printf("\n"); }
     }
     printf("  single-byte damage: %d of %d copies refused (the rest hit raw data or"
            " unused bytes)\n", refused, tried);
@@ -497,6 +561,148 @@ static void damaged_files(const char *good)
                    "3 column names for 2");
 }
 
+/* ---- a full disk -------------------------------------------------------- */
+
+/* Fills the filesystem of dir, then frees `leave` bytes. */
+static void fill_disk(const char *dir_path, long leave)
+{
+    char filler[4200];
+    snprintf(filler, sizeof filler, "%s/filler", dir_path);
+    FILE *f = fopen(filler, "wb");
+    static const char zeros[4096];
+    if (!f)
+        return;
+    while (fwrite(zeros, 1, sizeof zeros, f) == sizeof zeros) {
+    }
+    fclose(f);
+    struct stat st;
+    if (stat(filler, &st) == 0)
+        if (truncate(filler, st.st_size > leave ? st.st_size - leave : 0) != 0) {
+        }
+}
+
+/* Child, on a filesystem with about 160 KiB free: the header fits, a muscle
+ * of 5 MB does not and is refused when it is added, the file still closes
+ * (with an error: it is incomplete); then, the disk full, create is refused. */
+static void full_disk(const char *dir_path, char *result, size_t size)
+{
+    char path[4200];
+    snprintf(path, sizeof path, "%s/x.h5", dir_path);
+    fill_disk(dir_path, 160 * 1024);
+    content c;
+    make_content(&c);
+    msk_dataset_header h = make_header(&c);
+    msk_error err;
+    msk_dataset *ds = msk_dataset_create(path, &h, &err);
+    if (!ds) {
+        snprintf(result, size, "create with 160 KiB free: %s", err.message);
+        free_content(&c);
+        return;
+    }
+    msk_dataset_muscle big = c.mu[0];
+    big.nsample = 100000;
+    if (msk_dataset_add_muscle(ds, &big, &err) >= 0) {
+        snprintf(result, size, "a 5 MB muscle was accepted with 160 KiB free");
+    } else if (!strstr(err.message, path) || !strstr(err.message, "No space left")) {
+        snprintf(result, size, "message: %s", err.message);
+    } else {
+        printf("  %-28s %s\n", "full disk, add_muscle", err.message);
+        if (msk_dataset_add_muscle(ds, &c.mu[1], &err) < 0)
+            snprintf(result, size, "a small muscle refused after a big one: %s", err.message);
+    }
+    if (msk_dataset_close(ds, &err) == MSK_OK)
+        snprintf(result, size, "close of an incomplete file succeeded");
+    else
+        printf("  %-28s %s\n", "full disk, close", err.message);
+    remove(path);
+    fill_disk(dir_path, 0);
+    if ((ds = msk_dataset_create(path, &h, &err)) != NULL) {
+        snprintf(result, size, "create on a full disk succeeded");
+        msk_dataset_close(ds, NULL);
+    } else if (!strstr(err.message, path) || !strstr(err.message, "No space left")) {
+        snprintf(result, size, "full disk, create: message: %s", err.message);
+    } else {
+        printf("  %-28s %s\n", "full disk, create", err.message);
+    }
+    free_content(&c);
+    fflush(stdout);
+}
+
+/* On MSK_TEST_SMALL_FS (a directory on a small filesystem, emptied by the
+ * test) or, as root, on a 1 MiB tmpfs mounted for the test; else skipped. */
+static void full_disk_test(void)
+{
+    const char *small = getenv("MSK_TEST_SMALL_FS");
+    char mnt[4200], cmd[8600];
+    int mounted = 0;
+    if (small && *small) {
+        snprintf(mnt, sizeof mnt, "%s", small);
+    } else if (geteuid() == 0) {
+        tmp_path(mnt, sizeof mnt, "small_fs");
+        snprintf(cmd, sizeof cmd, "mount -t tmpfs -o size=1m tmpfs '%s' 2>/dev/null", mnt);
+        if (mkdir(mnt, 0700) != 0 || system(cmd) != 0) {
+            printf("  full disk: cannot mount a tmpfs: skipped\n");
+            return;
+        }
+        mounted = 1;
+    } else {
+        printf("  full disk: not root and MSK_TEST_SMALL_FS unset: skipped\n");
+        return;
+    }
+    char result[1100];
+    int rc = in_child(full_disk, mnt, 0, result, sizeof result);
+    TEST_CHECK(rc == 0 && result[0] == '\0', "full disk: %s", result);
+    snprintf(cmd, sizeof cmd, "rm -f '%s/filler' '%s/x.h5'", mnt, mnt);
+    if (system(cmd) != 0)
+        fprintf(stderr, "warning: %s failed\n", cmd);
+    if (mounted) {
+        snprintf(cmd, sizeof cmd, "umount '%s'", mnt);
+        if (system(cmd) != 0)
+            fprintf(stderr, "warning: %s failed\n", cmd);
+    }
+}
+
+/* ---- edge sizes --------------------------------------------------------- */
+
+/* No factor groups (an unscaled run), one body, a muscle without samples:
+ * empty datasets and attributes round-trip. */
+static void edge_sizes(void)
+{
+    char path[4200];
+    tmp_path(path, sizeof path, "edge.h5");
+    const char *bodies[] = {"ground"};
+    int groups_of_bodies[] = {-1};
+    msk_dataset_header h = {.program_version = "", .plan = "", .seed = 0, .nmodel = 1,
+                            .ngroup = 0, .nbody = 1, .body_names = bodies,
+                            .body_group = groups_of_bodies};
+    double length = 0.25;
+    const char *in[] = {"knee_angle_l"}, *units[] = {"rad"}, *out[] = {"x.length"};
+    msk_dataset_muscle mu = {"x", 0, 1, 1, in, units, out, &length};
+    msk_error err;
+    msk_dataset *ds = msk_dataset_create(path, &h, &err);
+    TEST_CHECK(ds != NULL, "edge create: %s", err.message);
+    if (!ds)
+        return;
+    TEST_CHECK(msk_dataset_add_muscle(ds, &mu, &err) == 0, "edge add: %s", err.message);
+    TEST_CHECK(msk_dataset_write_rows(ds, 0, 0, 0, NULL, NULL, NULL, &err) == MSK_OK,
+               "edge: empty write: %s", err.message);
+    TEST_CHECK(msk_dataset_close(ds, &err) == MSK_OK, "edge close: %s", err.message);
+    ds = msk_dataset_open(path, &err);
+    TEST_CHECK(ds != NULL, "edge open: %s", err.message);
+    if (!ds)
+        return;
+    int ncol = -1;
+    msk_dataset_factors(ds, &ncol, NULL);
+    const msk_dataset_muscle *m = msk_dataset_muscle_info(ds, 0);
+    TEST_CHECK(ncol == 0, "edge: %d factor columns", ncol);
+    TEST_CHECK(msk_dataset_attribute(ds, "model_file") == NULL, "edge: model_file present");
+    TEST_CHECK(msk_dataset_attribute(ds, "plan") && !*msk_dataset_attribute(ds, "plan"),
+               "edge: plan not empty");
+    TEST_CHECK(m && m->nsample == 0 && m->nin == 1 && m->default_length[0] == 0.25,
+               "edge: muscle read back wrong");
+    msk_dataset_close_read(ds);
+}
+
 /* ---- main --------------------------------------------------------------- */
 
 int main(void)
@@ -541,7 +747,6 @@ int main(void)
             printf("  h5dump not on PATH: skipped\n");
         }
         damaged_files(a);
-        if (getenv("KEEP")) { char k[9000]; snprintf(k, sizeof k, "cp %s /tmp/keep.h5", a); if (system(k)) {} }
     }
 
     /* Bad headers are refused before any file is made. */
@@ -560,6 +765,9 @@ int main(void)
     TEST_CHECK(msk_dataset_create(b, &h, &err) == NULL && strstr(err.message, b),
                "create in a missing directory: %s", err.message);
     printf("  %-28s %s\n", "missing directory", err.message);
+
+    edge_sizes();
+    full_disk_test();
 
     free_content(&c);
     char cmd[4300];

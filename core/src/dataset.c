@@ -11,19 +11,27 @@
  * Errors: HDF5's automatic error printing is switched off for the duration of
  * every public call (and restored afterwards), and a failing HDF5 call becomes
  * one msk_error line "<file>: <object>: <what>: <innermost HDF5 message>".
- * The reader checks every call and every shape before it trusts a number, so
- * a damaged or foreign file is refused rather than crashing the caller. */
+ * The writer reserves disk blocks before it makes objects (see "disk space"),
+ * so a full disk is reported when the file is created or a muscle is added,
+ * and a file can always be closed. The reader checks every call and every
+ * shape before it trusts a number, so a damaged or foreign file is refused
+ * rather than crashing the caller (within what HDF5 1.10 itself survives:
+ * its metadata checksums catch most damage; raw data have no checksums). */
+#define _POSIX_C_SOURCE 200809L  /* posix_fallocate, ftruncate */
 #include "msk/dataset.h"
 
 #include <hdf5.h>
 
 #include <errno.h>
+#include <fcntl.h>
 #include <limits.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 /* Header strings, in the order they are written. */
 static const char *const header_keys[] = {"program_version", "model_file",
@@ -47,6 +55,8 @@ struct msk_dataset {
     char *path;
     int writable;
     int failed;                    /* a write failed: the file is incomplete */
+    int fd;                        /* writing: the file's descriptor, -1 if unknown */
+    uint64_t reserved;             /* writing: bytes [0, reserved) have disk blocks */
     hid_t file, muscles_group;
     hid_t gcpl, dcpl;              /* creation lists, writing only */
     char *header[NHEADER];         /* NULL when absent */
@@ -118,9 +128,14 @@ static int vfail(msk_error *err, int with_hdf5, const char *path,
         H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, innermost_error, &h5);
     char what[640];
     vsnprintf(what, sizeof what, fmt, ap);
-    return msk_error_set(err, "%s: %s%s%s%s%s", path ? path : "(no file)",
-                         object ? object : "", object ? ": " : "", what,
-                         h5.text[0] ? ": " : "", h5.text);
+    msk_error_set(err, "%s: %s%s%s%s%s", path ? path : "(no file)",
+                  object ? object : "", object ? ": " : "", what,
+                  h5.text[0] ? ": " : "", h5.text);
+    /* One line, whatever names a damaged file holds. */
+    for (char *c = err ? err->message : NULL; c && *c; c++)
+        if ((unsigned char)*c < 0x20 || *c == 0x7f)
+            *c = ' ';
+    return MSK_FAIL;
 }
 
 /* A failed HDF5 call: appends HDF5's own innermost message. */
@@ -822,6 +837,116 @@ static int check_finite_rows(const msk_dataset *ds, const ds_muscle *m,
                    columns[bad % (size_t)ncol]);
 }
 
+/* ---- disk space --------------------------------------------------------- */
+
+/* Raw data are allocated when a muscle is added but written much later, and
+ * metadata stay in HDF5's cache until a flush. Without disk blocks behind
+ * them a full disk would show late, and a metadata flush that fails leaves
+ * HDF5 1.10 unable to close the file (a later close or the library's exit
+ * handler crashes). So the blocks are taken up front: before the objects of
+ * the header or of a muscle are made, posix_fallocate reserves everything
+ * allocated so far plus an estimate for the new objects. A full disk is then
+ * refused when the file is created or a muscle is added, and the file can
+ * always be closed. The reservation is trimmed to the file's end at close. */
+
+/* The descriptor behind the default (sec2) driver; -1 for any other. */
+static int file_descriptor(hid_t file)
+{
+    hid_t fapl = H5Fget_access_plist(file);
+    if (fapl < 0)
+        return -1;
+    hid_t driver = H5Pget_driver(fapl);
+    H5Pclose(fapl);
+    void *handle = NULL;
+    if (driver < 0 || driver != H5FD_SEC2 ||
+        H5Fget_vfd_handle(file, H5P_DEFAULT, &handle) < 0 || !handle)
+        return -1;
+    return *(int *)handle;
+}
+
+/* Disk blocks for [0, end of allocated space + extra). Filesystems without
+ * fallocate support: no reservation (writes then report a full disk). */
+static int reserve(msk_dataset *ds, const char *object, uint64_t extra,
+                   msk_error *err)
+{
+    if (ds->fd < 0)
+        return MSK_OK;
+    haddr_t eoa;
+    if (H5Fget_eoa(ds->file, &eoa) < 0)
+        return h5_fail(err, ds->path, object, "cannot read the allocated size");
+    if (extra > (uint64_t)INT64_MAX - (uint64_t)eoa)
+        return ds_fail(err, ds->path, object, "file too large");
+    uint64_t target = (uint64_t)eoa + extra;
+    if (target <= ds->reserved)
+        return MSK_OK;
+    int e = posix_fallocate(ds->fd, (off_t)ds->reserved, (off_t)(target - ds->reserved));
+    if (e == 0) {
+        ds->reserved = target;
+        return MSK_OK;
+    }
+    if (e != ENOSPC && e != EFBIG && e != EIO
+#ifdef EDQUOT
+        && e != EDQUOT
+#endif
+    ) {
+        ds->fd = -1;  /* not supported here (EINVAL, EOPNOTSUPP, ...) */
+        return MSK_OK;
+    }
+    return ds_fail(err, ds->path, object, "cannot reserve %llu bytes of disk space: %s",
+                   (unsigned long long)(target - ds->reserved), strerror(e));
+}
+
+/* After making objects: blocks for all of them (the estimate may have been
+ * short), then the metadata written out so none waits in the cache. */
+static int settle(msk_dataset *ds, const char *object, msk_error *err)
+{
+    if (reserve(ds, object, 0, err))
+        return MSK_FAIL;
+    if (H5Fflush(ds->file, H5F_SCOPE_LOCAL) < 0)
+        return h5_fail(err, ds->path, object, "cannot write the metadata");
+    return MSK_OK;
+}
+
+/* Creates (truncates) path and tries to reserve `bytes` in it before HDF5
+ * sees it: a file that cannot be made, or a full disk, is reported with the
+ * system's words, and HDF5 never starts a file it cannot write (a failed
+ * H5Fcreate leaks inside HDF5 1.10 and garbles its exit). H5Fcreate then
+ * truncates it again and the reservation is repeated on the real file. */
+static int probe_create(const char *path, uint64_t bytes, msk_error *err)
+{
+    int fd = open(path, O_WRONLY | O_CREAT | O_TRUNC, 0666);
+    if (fd < 0)
+        return msk_error_set(err, "%s: cannot create: %s", path, strerror(errno));
+    struct stat st;
+    if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+        close(fd);
+        return msk_error_set(err, "%s: cannot create: not a regular file", path);
+    }
+    int e = posix_fallocate(fd, 0, (off_t)bytes);
+    close(fd);
+    if (e == ENOSPC || e == EFBIG || e == EIO
+#ifdef EDQUOT
+        || e == EDQUOT
+#endif
+    )
+        return msk_error_set(err, "%s: cannot reserve %llu bytes of disk space: %s", path,
+                             (unsigned long long)bytes, strerror(e));
+    return MSK_OK;
+}
+
+/* Bytes of strings, each counted with a few bytes of overhead. */
+static uint64_t strings_bytes(int n, const char *const *s)
+{
+    uint64_t total = 0;
+    for (int i = 0; i < n; i++)
+        total += strlen(s[i]) + 8;
+    return total;
+}
+
+/* Room for metadata beyond what the estimates count: object headers, link
+ * storage, the aggregators' blocks. */
+#define METADATA_SLACK ((uint64_t)65536)
+
 /* ---- teardown ----------------------------------------------------------- */
 
 static void free_muscle(ds_muscle *m)
@@ -840,8 +965,15 @@ static int destroy(msk_dataset *ds, msk_error *err)
 {
     int rc = MSK_OK;
     const char *path = ds->path;
-    if (ds->file >= 0 && ds->writable && H5Fflush(ds->file, H5F_SCOPE_LOCAL) < 0)
-        rc = h5_fail(err, path, NULL, "cannot complete the file (flush failed)");
+    haddr_t eoa = HADDR_UNDEF;
+    if (ds->file >= 0 && ds->writable) {
+        /* The flush also returns unused aggregated space, so eoa is the end
+           of the finished file. */
+        if (H5Fflush(ds->file, H5F_SCOPE_LOCAL) < 0)
+            rc = h5_fail(err, path, NULL, "cannot complete the file (flush failed)");
+        else if (H5Fget_eoa(ds->file, &eoa) < 0)
+            eoa = HADDR_UNDEF;
+    }
     for (int i = 0; i < ds->nmuscle; i++) {
         ds_muscle *m = &ds->muscles[i];
         hid_t *ids[] = {&m->inputs, &m->outputs, &m->model, &m->group};
@@ -856,6 +988,11 @@ static int destroy(msk_dataset *ds, msk_error *err)
         rc = h5_fail(err, path, "/muscles", "cannot close");
     close_plist(&ds->gcpl);
     close_plist(&ds->dcpl);
+    /* Reserved blocks past the end are given back: the bytes of the file do
+       not depend on the reservation. */
+    if (ds->fd >= 0 && eoa != HADDR_UNDEF && ftruncate(ds->fd, (off_t)eoa) != 0 &&
+        rc == MSK_OK)
+        rc = ds_fail(err, path, NULL, "cannot trim the file: %s", strerror(errno));
     if (ds->file >= 0 && H5Fclose(ds->file) < 0 && rc == MSK_OK)
         rc = h5_fail(err, path, NULL, "cannot complete the file (close failed)");
     if (ds->writable && ds->failed && rc == MSK_OK)
@@ -884,6 +1021,7 @@ static msk_dataset *new_dataset(const char *path, int writable)
         return NULL;
     }
     ds->writable = writable;
+    ds->fd = -1;
     ds->file = ds->muscles_group = ds->gcpl = ds->dcpl = H5I_INVALID_HID;
     return ds;
 }
@@ -980,7 +1118,22 @@ static int copy_header(msk_dataset *ds, const msk_dataset_header *h, msk_error *
     return make_factor_columns(ds, err);
 }
 
-/* Property lists that make the bytes a function of the content alone. */
+/* HDF5 locks files it opens; where the filesystem has no locks (some network
+ * filesystems) that would refuse every file, so missing locks are ignored. */
+static herr_t tolerate_missing_locks(hid_t fapl)
+{
+#if H5_VERSION_GE(1, 10, 7)
+    return H5Pset_file_locking(fapl, 1, 1);
+#else
+    (void)fapl;
+    return 0;
+#endif
+}
+
+/* Property lists that make the bytes a function of the content alone. No
+ * sieve buffer: row blocks go straight to the file, so a failing write is
+ * reported by the write_rows that made it and no data wait for the close
+ * (a dataset whose buffered data cannot be flushed cannot be closed). */
 static int make_plists(msk_dataset *ds, hid_t *fcpl, hid_t *fapl, msk_error *err)
 {
     if ((*fcpl = H5Pcreate(H5P_FILE_CREATE)) < 0 ||
@@ -988,6 +1141,7 @@ static int make_plists(msk_dataset *ds, hid_t *fcpl, hid_t *fapl, msk_error *err
         (*fapl = H5Pcreate(H5P_FILE_ACCESS)) < 0 ||
         H5Pset_libver_bounds(*fapl, H5F_LIBVER_V18, H5F_LIBVER_V18) < 0 ||
         H5Pset_fclose_degree(*fapl, H5F_CLOSE_STRONG) < 0 ||
+        H5Pset_sieve_buf_size(*fapl, 0) < 0 || tolerate_missing_locks(*fapl) < 0 ||
         (ds->gcpl = H5Pcreate(H5P_GROUP_CREATE)) < 0 ||
         H5Pset_obj_track_times(ds->gcpl, 0) < 0 ||
         (ds->dcpl = H5Pcreate(H5P_DATASET_CREATE)) < 0 ||
@@ -1064,7 +1218,17 @@ static msk_dataset *create_impl(const char *path, const msk_dataset_header *h,
     if (!ds)
         return ds_fail(err, path, NULL, "out of memory"), NULL;
     hid_t fcpl = H5I_INVALID_HID, fapl = H5I_INVALID_HID;
+    uint64_t nfactor = (uint64_t)h->nmodel * 3 * (uint64_t)h->ngroup;
+    uint64_t extra = METADATA_SLACK + 16 * nfactor + 8 * (uint64_t)h->nbody +
+                     4 * (strings_bytes(h->ngroup, h->group_names) +
+                          strings_bytes(h->nbody, h->body_names));
+    const char *values[NHEADER] = {h->program_version, h->model_file,
+                                   h->model_sha256, h->plan};
+    for (int i = 0; i < NHEADER; i++)
+        extra += values[i] ? strlen(values[i]) + 8 : 0;
     int rc = copy_header(ds, h, err);
+    if (rc == MSK_OK)
+        rc = probe_create(path, extra, err);
     if (rc == MSK_OK)
         rc = make_plists(ds, &fcpl, &fapl, err);
     if (rc == MSK_OK) {
@@ -1074,8 +1238,14 @@ static msk_dataset *create_impl(const char *path, const msk_dataset_header *h,
     }
     close_plist(&fcpl);
     close_plist(&fapl);
+    if (rc == MSK_OK) {
+        ds->fd = file_descriptor(ds->file);
+        rc = reserve(ds, NULL, extra, err);
+    }
     if (rc == MSK_OK)
         rc = write_header(ds, err);
+    if (rc == MSK_OK)
+        rc = settle(ds, NULL, err);
     if (rc) {
         destroy(ds, NULL);
         return NULL;
@@ -1124,7 +1294,7 @@ static int create_muscle_objects(msk_dataset *ds, ds_muscle *m, msk_error *err)
     if (write_item(ds, m->group, object, "default_length", 0, H5T_IEEE_F64LE,
                    H5T_NATIVE_DOUBLE, 1, length_dims, m->default_length, err))
         return MSK_FAIL;
-    return MSK_OK;
+    return settle(ds, object, err);
 }
 
 static int add_muscle_impl(msk_dataset *ds, const msk_dataset_muscle *mu,
@@ -1156,6 +1326,19 @@ static int add_muscle_impl(msk_dataset *ds, const msk_dataset_muscle *mu,
     if (!all_finite(mu->default_length, (size_t)ds->nmodel, &bad))
         return ds_fail(err, ds->path, object,
                        "default_length of model %zu is not finite", bad);
+    uint64_t row_bytes = 8 * ((uint64_t)mu->nin + (uint64_t)mu->nout) + 4;
+    if ((uint64_t)mu->nsample > (uint64_t)INT64_MAX / 2 / row_bytes)
+        return ds_fail(err, ds->path, object, "too many samples (%lld)",
+                       (long long)mu->nsample);
+    uint64_t extra = (uint64_t)mu->nsample * row_bytes + 8 * (uint64_t)ds->nmodel +
+                     METADATA_SLACK +
+                     4 * (strings_bytes(mu->nin, mu->in_names) +
+                          strings_bytes(mu->nin, mu->in_units) +
+                          strings_bytes(mu->nout, mu->out_names));
+    if (reserve(ds, object, extra, err)) {
+        ds->failed = 1;
+        return MSK_FAIL;
+    }
 
     if (ds->nmuscle == ds->capacity) {
         int cap = ds->capacity ? 2 * ds->capacity : 16;
@@ -1490,7 +1673,8 @@ static msk_dataset *open_impl(const char *path, msk_error *err)
         return ds_fail(err, path, NULL, "out of memory"), NULL;
     int rc = MSK_OK;
     hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
-    if (fapl < 0 || H5Pset_fclose_degree(fapl, H5F_CLOSE_STRONG) < 0)
+    if (fapl < 0 || H5Pset_fclose_degree(fapl, H5F_CLOSE_STRONG) < 0 ||
+        tolerate_missing_locks(fapl) < 0)
         rc = h5_fail(err, path, NULL, "cannot set up HDF5 property lists");
     if (rc == MSK_OK && (ds->file = H5Fopen(path, H5F_ACC_RDONLY, fapl)) < 0)
         rc = h5_fail(err, path, NULL, "not an HDF5 file or damaged");
@@ -1568,6 +1752,11 @@ int msk_dataset_close(msk_dataset *ds, msk_error *err)
     int rc = destroy(ds, err);
     quiet_end(q);
     return rc;
+}
+
+void msk_dataset_quiet_exit(void)
+{
+    H5dont_atexit();
 }
 
 msk_dataset *msk_dataset_open(const char *path, msk_error *err)

@@ -49,6 +49,12 @@ typedef struct msk_dataset_muscle {
     const double *default_length;  /* nmodel: l_mt at the default pose      */
 } msk_dataset_muscle;
 
+/* Programs that may be handed damaged files call this first: libhdf5 1.10
+ * leaks on metadata checksum failures and then prints "infinite loop closing
+ * library" at exit (HDF5 bug #3790); skipping its atexit clean-up keeps the
+ * one-line error. Open files must be closed explicitly (they are). */
+void msk_dataset_quiet_exit(void);
+
 /* ---- writing ------------------------------------------------------------ */
 /* Creates (truncates) path and writes the header objects. */
 msk_dataset *msk_dataset_create(const char *path, const msk_dataset_header *h,

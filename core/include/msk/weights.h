@@ -1,0 +1,54 @@
+/* msk/weights.h - one trained surrogate network per file (HDF5), with what
+ * it was trained on and how well it did. Format: weights/README.md. */
+#ifndef MSK_WEIGHTS_H
+#define MSK_WEIGHTS_H
+
+#include <stdint.h>
+#include "msk/error.h"
+#include "msk/mlp.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define MSK_WEIGHTS_FORMAT "morphosim-muscle-network"
+#define MSK_WEIGHTS_FORMAT_VERSION 1
+#define MSK_WEIGHTS_NAME_MAX 128
+
+typedef struct msk_weights_meta {
+    char muscle[MSK_WEIGHTS_NAME_MAX];
+    int nin, ncoord;
+    char in_names[MSK_MLP_MAX_IN][MSK_WEIGHTS_NAME_MAX];   /* scale.<body>.x ..., coordinates */
+    char out_names[MSK_MLP_MAX_IN + 1][MSK_WEIGHTS_NAME_MAX]; /* <m>.length, <m>.moment_arm.<c> */
+    char program_version[32];
+    char dataset_file[1024];
+    char dataset_sha256[65];    /* of the dataset file                     */
+    char model_sha256[65];      /* the dataset's model_sha256              */
+    /* training set-up */
+    uint64_t seed;
+    int epochs, batch, best_epoch;
+    double learning_rate, moment_weight;
+    int64_t ntrain, nval;       /* samples                                 */
+    int nval_models;            /* models held out for validation          */
+    /* validation metrics (held-out models), metres */
+    double val_rmse_length, val_max_length;
+    double val_rmse_moment[MSK_MLP_MAX_IN]; /* per coordinate             */
+    double val_max_moment[MSK_MLP_MAX_IN];
+    double train_rmse_length;
+    double train_rmse_moment[MSK_MLP_MAX_IN];
+    double train_seconds;
+} msk_weights_meta;
+
+/* Writes network and metadata to path (temporary file, then rename). */
+int msk_weights_save(const char *path, const msk_mlp *n, const msk_weights_meta *meta,
+                     msk_error *err);
+
+/* Reads and checks a weights file: format and version, shapes consistent
+ * with the metadata, all numbers finite (msk_mlp_check). meta may be NULL.
+ * Damaged or foreign files give one line naming the file and the object. */
+msk_mlp *msk_weights_load(const char *path, msk_weights_meta *meta, msk_error *err);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

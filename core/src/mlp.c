@@ -1,0 +1,233 @@
+/* mlp.c - the surrogate network: value, gradient and Hessian w.r.t. inputs.
+ *
+ * With a1 = W1 z + b1, h1 = tanh a1, d1 = 1 - h1^2 (and likewise for layer 2):
+ *   dy/dz = W1^T (d1 . (W2^T (d2 . w3)))
+ *   d2y/dz2 = W1^T diag(-2 u1 h1 d1) W1 + J2^T diag(-2 w3 h2 d2) J2,
+ * u1 = W2^T (d2 . w3), J2 = W2 diag(d1) W1; then the chain rule through the
+ * affine input and output normalisation. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "msk/mlp.h"
+
+msk_mlp *msk_mlp_create(int nin, int nh1, int nh2, int ncoord, msk_error *err)
+{
+    if (nin < 1 || nin > MSK_MLP_MAX_IN || nh1 < 1 || nh1 > MSK_MLP_MAX_HIDDEN || nh2 < 1 ||
+        nh2 > MSK_MLP_MAX_HIDDEN || ncoord < 0 || ncoord > nin) {
+        msk_error_set(err, "network shape %d-%d-%d-1 with %d coordinates is outside the limits "
+                      "(inputs 1..%d, hidden 1..%d)", nin, nh1, nh2, ncoord, MSK_MLP_MAX_IN, MSK_MLP_MAX_HIDDEN);
+        return NULL;
+    }
+    msk_mlp *n = calloc(1, sizeof *n);
+    if (!n) { msk_error_set(err, "out of memory"); return NULL; }
+    n->nin = nin;
+    n->nh1 = nh1;
+    n->nh2 = nh2;
+    n->ncoord = ncoord;
+    n->in_mean = calloc((size_t)nin, sizeof(double));
+    n->in_scale = calloc((size_t)nin, sizeof(double));
+    n->w1 = calloc((size_t)(nh1 * nin), sizeof(double));
+    n->b1 = calloc((size_t)nh1, sizeof(double));
+    n->w2 = calloc((size_t)(nh2 * nh1), sizeof(double));
+    n->b2 = calloc((size_t)nh2, sizeof(double));
+    n->w3 = calloc((size_t)nh2, sizeof(double));
+    if (!n->in_mean || !n->in_scale || !n->w1 || !n->b1 || !n->w2 || !n->b2 || !n->w3) {
+        msk_mlp_destroy(n);
+        msk_error_set(err, "out of memory");
+        return NULL;
+    }
+    for (int i = 0; i < nin; i++) n->in_scale[i] = 1.0;
+    n->out_scale = 1.0;
+    return n;
+}
+
+void msk_mlp_destroy(msk_mlp *n)
+{
+    if (!n) return;
+    free(n->in_mean);
+    free(n->in_scale);
+    free(n->w1);
+    free(n->b1);
+    free(n->w2);
+    free(n->b2);
+    free(n->w3);
+    free(n);
+}
+
+int msk_mlp_nparam(const msk_mlp *n)
+{
+    return n->nh1 * n->nin + n->nh1 + n->nh2 * n->nh1 + n->nh2 + n->nh2 + 1;
+}
+
+/* Copies between the network and a flat vector in parameter order. */
+static void transfer(msk_mlp *n, double *theta, int to_theta)
+{
+    struct { double *p; int count; } parts[] = {
+        {n->w1, n->nh1 * n->nin}, {n->b1, n->nh1}, {n->w2, n->nh2 * n->nh1},
+        {n->b2, n->nh2}, {n->w3, n->nh2}, {&n->b3, 1},
+    };
+    for (size_t i = 0; i < sizeof parts / sizeof parts[0]; i++) {
+        size_t bytes = sizeof(double) * (size_t)parts[i].count;
+        if (to_theta) memcpy(theta, parts[i].p, bytes);
+        else memcpy(parts[i].p, theta, bytes);
+        theta += parts[i].count;
+    }
+}
+
+void msk_mlp_get_params(const msk_mlp *n, double *theta) { transfer((msk_mlp *)n, theta, 1); }
+void msk_mlp_set_params(msk_mlp *n, const double *theta) { transfer(n, (double *)theta, 0); }
+
+msk_mlp *msk_mlp_copy(const msk_mlp *n)
+{
+    msk_mlp *c = msk_mlp_create(n->nin, n->nh1, n->nh2, n->ncoord, NULL);
+    if (!c) return NULL;
+    memcpy(c->in_mean, n->in_mean, sizeof(double) * (size_t)n->nin);
+    memcpy(c->in_scale, n->in_scale, sizeof(double) * (size_t)n->nin);
+    c->out_mean = n->out_mean;
+    c->out_scale = n->out_scale;
+    double *theta = malloc(sizeof *theta * (size_t)msk_mlp_nparam(n));
+    if (!theta) { msk_mlp_destroy(c); return NULL; }
+    msk_mlp_get_params(n, theta);
+    msk_mlp_set_params(c, theta);
+    free(theta);
+    return c;
+}
+
+static int all_finite(const double *v, int n)
+{
+    for (int i = 0; i < n; i++)
+        if (!isfinite(v[i])) return 0;
+    return 1;
+}
+
+int msk_mlp_check(const msk_mlp *n, msk_error *err)
+{
+    struct { const char *name; const double *v; int count; } fields[] = {
+        {"in_mean", n->in_mean, n->nin}, {"in_scale", n->in_scale, n->nin}, {"out_mean", &n->out_mean, 1},
+        {"out_scale", &n->out_scale, 1}, {"w1", n->w1, n->nh1 * n->nin}, {"b1", n->b1, n->nh1},
+        {"w2", n->w2, n->nh2 * n->nh1}, {"b2", n->b2, n->nh2}, {"w3", n->w3, n->nh2}, {"b3", &n->b3, 1},
+    };
+    for (size_t i = 0; i < sizeof fields / sizeof fields[0]; i++)
+        if (!all_finite(fields[i].v, fields[i].count))
+            return msk_error_set(err, "network field '%s' has a non-finite value", fields[i].name);
+    for (int i = 0; i < n->nin; i++)
+        if (!(n->in_scale[i] > 0.0)) return msk_error_set(err, "network field 'in_scale' has a non-positive entry");
+    if (!(n->out_scale > 0.0)) return msk_error_set(err, "network field 'out_scale' is not positive");
+    return MSK_OK;
+}
+
+/* Forward pass: z, h1, d1, h2, d2; returns y. */
+typedef struct forward_state {
+    double z[MSK_MLP_MAX_IN];
+    double h1[MSK_MLP_MAX_HIDDEN], d1[MSK_MLP_MAX_HIDDEN];
+    double h2[MSK_MLP_MAX_HIDDEN], d2[MSK_MLP_MAX_HIDDEN];
+} forward_state;
+
+static double forward(const msk_mlp *n, const double *x, forward_state *f)
+{
+    for (int i = 0; i < n->nin; i++) f->z[i] = (x[i] - n->in_mean[i]) / n->in_scale[i];
+    for (int j = 0; j < n->nh1; j++) {
+        const double *w = n->w1 + (size_t)j * n->nin;
+        double a = n->b1[j];
+        for (int i = 0; i < n->nin; i++) a += w[i] * f->z[i];
+        f->h1[j] = tanh(a);
+        f->d1[j] = 1.0 - f->h1[j] * f->h1[j];
+    }
+    double y = n->b3;
+    for (int j = 0; j < n->nh2; j++) {
+        const double *w = n->w2 + (size_t)j * n->nh1;
+        double a = n->b2[j];
+        for (int i = 0; i < n->nh1; i++) a += w[i] * f->h1[i];
+        f->h2[j] = tanh(a);
+        f->d2[j] = 1.0 - f->h2[j] * f->h2[j];
+        y += n->w3[j] * f->h2[j];
+    }
+    return y;
+}
+
+double msk_mlp_value(const msk_mlp *n, const double *x)
+{
+    forward_state f;
+    return n->out_mean + n->out_scale * forward(n, x, &f);
+}
+
+/* u1 = W2^T (d2 . w3); grad_z = W1^T (d1 . u1). */
+static void backward(const msk_mlp *n, const forward_state *f, double *u1, double *grad)
+{
+    for (int i = 0; i < n->nh1; i++) u1[i] = 0.0;
+    for (int j = 0; j < n->nh2; j++) {
+        double v = f->d2[j] * n->w3[j];
+        const double *w = n->w2 + (size_t)j * n->nh1;
+        for (int i = 0; i < n->nh1; i++) u1[i] += w[i] * v;
+    }
+    for (int k = 0; k < n->nin; k++) grad[k] = 0.0;
+    for (int j = 0; j < n->nh1; j++) {
+        double v = f->d1[j] * u1[j];
+        const double *w = n->w1 + (size_t)j * n->nin;
+        for (int k = 0; k < n->nin; k++) grad[k] += w[k] * v;
+    }
+    /* dl/dx = out_scale * dy/dz / in_scale */
+    for (int k = 0; k < n->nin; k++) grad[k] *= n->out_scale / n->in_scale[k];
+}
+
+double msk_mlp_gradient(const msk_mlp *n, const double *x, double *grad)
+{
+    forward_state f;
+    double y = forward(n, x, &f);
+    if (grad) {
+        double u1[MSK_MLP_MAX_HIDDEN];
+        backward(n, &f, u1, grad);
+    }
+    return n->out_mean + n->out_scale * y;
+}
+
+double msk_mlp_hessian(const msk_mlp *n, const double *x, double *grad, double *hess)
+{
+    forward_state f;
+    double y = forward(n, x, &f), u1[MSK_MLP_MAX_HIDDEN], gbuf[MSK_MLP_MAX_IN];
+    backward(n, &f, u1, grad ? grad : gbuf);
+    int nin = n->nin;
+    for (int k = 0; k < nin * nin; k++) hess[k] = 0.0;
+    /* First term: W1^T diag(alpha) W1 with alpha = -2 u1 h1 d1. */
+    for (int j = 0; j < n->nh1; j++) {
+        double alpha = -2.0 * u1[j] * f.h1[j] * f.d1[j];
+        const double *w = n->w1 + (size_t)j * nin;
+        for (int a = 0; a < nin; a++)
+            for (int b = 0; b < nin; b++) hess[a * nin + b] += alpha * w[a] * w[b];
+    }
+    /* Second term: J2^T diag(beta) J2, J2 = W2 diag(d1) W1, beta = -2 w3 h2 d2. */
+    double j2[MSK_MLP_MAX_IN];
+    for (int j = 0; j < n->nh2; j++) {
+        double beta = -2.0 * n->w3[j] * f.h2[j] * f.d2[j];
+        const double *w2 = n->w2 + (size_t)j * n->nh1;
+        for (int a = 0; a < nin; a++) j2[a] = 0.0;
+        for (int i = 0; i < n->nh1; i++) {
+            double c = w2[i] * f.d1[i];
+            const double *w1 = n->w1 + (size_t)i * nin;
+            for (int a = 0; a < nin; a++) j2[a] += c * w1[a];
+        }
+        for (int a = 0; a < nin; a++)
+            for (int b = 0; b < nin; b++) hess[a * nin + b] += beta * j2[a] * j2[b];
+    }
+    for (int a = 0; a < nin; a++)
+        for (int b = 0; b < nin; b++) hess[a * nin + b] *= n->out_scale / (n->in_scale[a] * n->in_scale[b]);
+    return n->out_mean + n->out_scale * y;
+}
+
+double msk_mlp_geometry(const msk_mlp *n, const double *x, double *moment_arms, double *dl_ds,
+                        double *dR_dq, double *dR_ds)
+{
+    int ns = n->nin - n->ncoord, nc = n->ncoord, nin = n->nin;
+    double grad[MSK_MLP_MAX_IN], hess[MSK_MLP_MAX_IN * MSK_MLP_MAX_IN], l;
+    if (dR_dq || dR_ds) l = msk_mlp_hessian(n, x, grad, hess);
+    else l = msk_mlp_gradient(n, x, grad);
+    for (int k = 0; k < nc; k++) moment_arms[k] = -grad[ns + k];
+    if (dl_ds)
+        for (int s = 0; s < ns; s++) dl_ds[s] = grad[s];
+    for (int k = 0; dR_dq && k < nc; k++)
+        for (int c = 0; c < nc; c++) dR_dq[k * nc + c] = -hess[(ns + k) * nin + ns + c];
+    for (int k = 0; dR_ds && k < nc; k++)
+        for (int s = 0; s < ns; s++) dR_ds[k * ns + s] = -hess[(ns + k) * nin + s];
+    return l;
+}

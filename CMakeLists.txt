@@ -6,6 +6,16 @@ project(morphosim VERSION 0.1.0 LANGUAGES C)
 
 option(MSK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(MSK_FUZZ "Build libFuzzer targets (requires clang)" OFF)
+# The hot numeric files (network evaluator, training kernel) are compiled for
+# speed with the floating-point licences they are written for (no NaN/Inf or
+# signed-zero logic, reassociation tolerated). MSK_NATIVE adds -march=native;
+# turn it off for binaries that must run on other CPUs.
+option(MSK_NATIVE "Compile the hot numeric code with -march=native" ON)
+set(MSK_FAST_FLAGS -O3 -fno-math-errno -fno-trapping-math -fassociative-math
+    -fno-signed-zeros -ffp-contract=fast -fopenmp-simd)
+if(MSK_NATIVE)
+  list(APPEND MSK_FAST_FLAGS -march=native)
+endif()
 
 set(CMAKE_C_STANDARD 11)
 set(CMAKE_C_STANDARD_REQUIRED ON)

@@ -7,6 +7,9 @@ target_include_directories(msk
   PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(msk PUBLIC LibXml2::LibXml2 m OpenMP::OpenMP_C)
+# The network evaluator is a hot loop of every later stage (MSK_FAST_FLAGS:
+# see the top-level CMakeLists.txt); msk_mlp_check's isfinite stays valid.
+set_source_files_properties(src/mlp.c PROPERTIES COMPILE_OPTIONS "${MSK_FAST_FLAGS}")
 
 # dataset.c: serial HDF5 (the top level sets HDF5_PREFER_PARALLEL OFF; found
 # again here so core/ states its own dependency). The headers stay private:

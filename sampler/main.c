@@ -16,6 +16,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "msk/cli.h"
 #include "msk/dataset.h"
 #include "msk/tsv.h"
 #include "run.h"
@@ -27,8 +28,8 @@ enum {
     OPT_RESUME, OPT_FORCE, /* flags: no value */
     NOPT
 };
+#define BIT(o) MSK_CLI_BIT(o)
 #define FLAGS (BIT(OPT_RESUME) | BIT(OPT_FORCE))
-#define BIT(o) (1u << (o))
 
 static const char *const option_names[NOPT] = {
     "--model", "--scales", "--mass", "--out", "--input", "--muscles", "--generic",
@@ -36,15 +37,7 @@ static const char *const option_names[NOPT] = {
     "--resume", "--force",
 };
 
-enum { EXIT_ERROR = 1, EXIT_USAGE = 2 };
-
-typedef struct command {
-    const char *name;
-    const char *synopsis;       /* options, for the usage message */
-    unsigned allowed, required; /* BIT(OPT_...) masks */
-    /* Returns an exit status; on EXIT_ERROR err holds the message. */
-    int (*run)(const char *const *opt, msk_error *err);
-} command;
+enum { EXIT_ERROR = MSK_EXIT_ERROR, EXIT_USAGE = MSK_EXIT_USAGE };
 
 static int run_info(const char *const *opt, msk_error *err)
 {
@@ -73,11 +66,7 @@ static int run_eval(const char *const *opt, msk_error *err)
 /* A whole number in [lo, hi] from an option value. */
 static int parse_count(const char *name, const char *value, double lo, double hi, double *out)
 {
-    if (msk_parse_double(value, out) || *out < lo || *out > hi || *out != (double)(long long)*out) {
-        fprintf(stderr, "sampler: %s: '%s' is not a whole number in [%.0f, %.0f]\n", name, value, lo, hi);
-        return EXIT_USAGE;
-    }
-    return 0;
+    return msk_cli_count("sampler", name, value, lo, hi, out);
 }
 
 static int run_run(const char *const *opt, msk_error *err)
@@ -105,7 +94,7 @@ static int run_export(const char *const *opt, msk_error *err)
     return sampler_export(opt[OPT_DATA], opt[OPT_MUSCLE], stdout, err) ? EXIT_ERROR : 0;
 }
 
-static const command commands[] = {
+static const msk_cli_command commands[] = {
     {"info", "--model M.osim [--generic G.osim]", BIT(OPT_MODEL) | BIT(OPT_GENERIC),
      BIT(OPT_MODEL), run_info},
     {"scale", "--model M.osim --scales S.tsv [--mass KG] --out scaled.osim",
@@ -125,111 +114,10 @@ static const command commands[] = {
 };
 #define NCOMMAND (sizeof commands / sizeof commands[0])
 
-static void usage(FILE *f)
-{
-    fputs("usage: sampler --version\n", f);
-    for (size_t i = 0; i < NCOMMAND; i++)
-        fprintf(f, "       sampler %s %s\n", commands[i].name,
-                commands[i].synopsis);
-}
-
-static int usage_error(const command *c, const char *what, const char *arg)
-{
-    fprintf(stderr, "sampler %s: %s%s%s\n", c->name, what, arg ? " " : "",
-            arg ? arg : "");
-    fprintf(stderr, "usage: sampler %s %s\n", c->name, c->synopsis);
-    return EXIT_USAGE;
-}
-
-static int find_option(const char *name, size_t len)
-{
-    for (int o = 0; o < NOPT; o++)
-        if (strlen(option_names[o]) == len &&
-            strncmp(option_names[o], name, len) == 0)
-            return o;
-    return -1;
-}
-
-/* `--name value` or `--name=value`, each option at most once, no positional
- * arguments. Returns 0 or EXIT_USAGE (after printing why). */
-static int parse_options(const command *c, int argc, char **argv,
-                         const char **opt)
-{
-    for (int i = 0; i < argc; i++) {
-        const char *arg = argv[i];
-        const char *eq = strchr(arg, '=');
-        size_t len = eq ? (size_t)(eq - arg) : strlen(arg);
-        int o = strncmp(arg, "--", 2) == 0 ? find_option(arg, len) : -1;
-        if (o < 0 || !(c->allowed & BIT(o)))
-            return usage_error(c, "unexpected argument", arg);
-        if (opt[o])
-            return usage_error(c, "option given twice:", option_names[o]);
-        if (FLAGS & BIT(o)) {
-            if (eq) return usage_error(c, "takes no value:", option_names[o]);
-            opt[o] = "1";
-            continue;
-        }
-        const char *value = eq ? eq + 1 : (i + 1 < argc ? argv[++i] : NULL);
-        /* An empty value or the next option is a forgotten value, not a file
-           name. */
-        if (!value || !*value || (!eq && strncmp(value, "--", 2) == 0))
-            return usage_error(c, "missing value for", option_names[o]);
-        opt[o] = value;
-    }
-    for (int o = 0; o < NOPT; o++)
-        if ((c->required & BIT(o)) && !opt[o])
-            return usage_error(c, "missing option", option_names[o]);
-    return 0;
-}
-
-static const command *find_command(const char *name)
-{
-    for (size_t i = 0; i < NCOMMAND; i++)
-        if (strcmp(commands[i].name, name) == 0)
-            return &commands[i];
-    return NULL;
-}
+static const msk_cli cli = {"sampler", NOPT, option_names, FLAGS, commands, (int)NCOMMAND, NULL};
 
 int main(int argc, char **argv)
 {
     msk_dataset_quiet_exit();
-    if (argc < 2) {
-        usage(stderr);
-        return EXIT_USAGE;
-    }
-    if (strcmp(argv[1], "--version") == 0) {
-        printf("sampler (morphosim) %s\n", MSK_VERSION);
-        return 0;
-    }
-    if (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0) {
-        usage(stdout);
-        return 0;
-    }
-    const command *c = find_command(argv[1]);
-    if (!c) {
-        fprintf(stderr, "sampler: unknown command '%s'\n", argv[1]);
-        usage(stderr);
-        return EXIT_USAGE;
-    }
-    const char *opt[NOPT] = {0};
-    if (parse_options(c, argc - 2, argv + 2, opt))
-        return EXIT_USAGE;
-
-    /* Fully buffered: eval writes many short fields. */
-    static char outbuf[1 << 16];
-    setvbuf(stdout, outbuf, _IOFBF, sizeof outbuf);
-
-    msk_error err = {{0}};
-    int status = c->run(opt, &err);
-    if (status == EXIT_ERROR)
-        fprintf(stderr, "sampler %s: %s\n", c->name,
-                err.message[0] ? err.message : "failed (no message)");
-    /* A full disk or closed pipe must not look like success. */
-    if (fflush(stdout) != 0 || ferror(stdout)) {
-        if (status == 0)
-            fprintf(stderr, "sampler %s: error writing standard output\n",
-                    c->name);
-        status = status ? status : EXIT_ERROR;
-    }
-    return status;
+    return msk_cli_main(&cli, argc, argv);
 }

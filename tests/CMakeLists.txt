@@ -14,16 +14,19 @@ foreach(source ${MSK_C_TESTS})
   target_compile_definitions(${name} PRIVATE MSK_SHARED_DEFAULT="${MSK_SHARED}")
   add_test(NAME ${name} COMMAND ${name})
 endforeach()
-# test_dataset also makes foreign and edited HDF5 files with the HDF5 API.
-if(TARGET hdf5::hdf5)
-  target_link_libraries(test_dataset PRIVATE hdf5::hdf5)
-else()
-  target_include_directories(test_dataset PRIVATE ${HDF5_C_INCLUDE_DIRS})
-  target_link_libraries(test_dataset PRIVATE ${HDF5_C_LIBRARIES})
-endif()
+# test_dataset and test_weights also make foreign and edited HDF5 files with
+# the HDF5 API.
+foreach(name test_dataset test_weights)
+  if(TARGET hdf5::hdf5)
+    target_link_libraries(${name} PRIVATE hdf5::hdf5)
+  else()
+    target_include_directories(${name} PRIVATE ${HDF5_C_INCLUDE_DIRS})
+    target_link_libraries(${name} PRIVATE ${HDF5_C_LIBRARIES})
+  endif()
+endforeach()
 
 # Comparison tools used by the script tests.
-foreach(tool tsv_compare osim_compare dataset_check)
+foreach(tool tsv_compare osim_compare dataset_check weights_example)
   add_executable(${tool} ${tool}.c)
   target_link_libraries(${tool} PRIVATE msk)
 endforeach()
@@ -36,8 +39,21 @@ add_test(NAME sampler_run
          COMMAND ${BASH} ${CMAKE_CURRENT_SOURCE_DIR}/sampler_run.sh $<TARGET_FILE:sampler>
                  $<TARGET_FILE:tsv_compare> $<TARGET_FILE:dataset_check>)
 
+# The numpy snippet of weights/README.md against msk_mlp_gradient (skipped
+# without /usr/bin/python3, h5py and numpy).
+add_test(NAME weights_readme
+         COMMAND ${BASH} ${CMAKE_CURRENT_SOURCE_DIR}/weights_readme.sh
+                 $<TARGET_FILE:weights_example> ${CMAKE_SOURCE_DIR}/weights/README.md)
+set_tests_properties(weights_readme PROPERTIES SKIP_RETURN_CODE 77)
+
 add_test(NAME sampler_cli
          COMMAND ${BASH} ${CMAKE_CURRENT_SOURCE_DIR}/sampler_cli.sh $<TARGET_FILE:sampler>)
+# trainer run / eval on a tiny dataset: same networks with 1 and 2 threads,
+# eval against the samples, --resume / --force, damaged weights.
+add_test(NAME trainer_cli
+         COMMAND ${BASH} ${CMAKE_CURRENT_SOURCE_DIR}/trainer_cli.sh $<TARGET_FILE:trainer>
+                 $<TARGET_FILE:sampler> $<TARGET_FILE:tsv_compare>)
+
 # Broken variants of the shared model and bad TSV inputs: exit 1, one line
 # naming file and line, never a crash.
 add_test(NAME bad_osim

@@ -6,10 +6,38 @@
  * u1 = W2^T (d2 . w3), J2 = W2 diag(d1) W1; then the chain rule through the
  * affine input and output normalisation. */
 #include <math.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "msk/mlp.h"
+
+/* exp(x) for 0 <= x <= 40 as 2^k e^r, |r| <= ln2/2, Taylor to degree 13
+ * (relative error ~2e-16): branch-free so loops over units vectorise. */
+static inline double exp_nonnegative(double x)
+{
+    const double log2e = 1.4426950408889634, ln2_hi = 6.93147180369123816490e-01,
+                 ln2_lo = 1.90821492927058770002e-10;
+    double kf = (double)(int64_t)(x * log2e + 0.5);
+    double r = (x - kf * ln2_hi) - kf * ln2_lo;
+    static const double taylor[14] = {1.0 / 6227020800.0, 1.0 / 479001600.0, 1.0 / 39916800.0,
+                                      1.0 / 3628800.0, 1.0 / 362880.0, 1.0 / 40320.0, 1.0 / 5040.0,
+                                      1.0 / 720.0, 1.0 / 120.0, 1.0 / 24.0, 1.0 / 6.0, 0.5, 1.0, 1.0};
+    double p = taylor[0];
+    for (int i = 1; i < 14; i++) p = p * r + taylor[i];
+    int64_t bits = ((int64_t)kf + 1023) << 52;
+    double scale;
+    memcpy(&scale, &bits, sizeof scale);
+    return p * scale;
+}
+
+/* tanh to 2.2e-16 absolute; beyond |x| = 20 it is 1 in double anyway. */
+static inline double tanh_vector(double x)
+{
+    double ax = fabs(x);
+    double e = exp_nonnegative(2.0 * (ax < 20.0 ? ax : 20.0));
+    return copysign(1.0 - 2.0 / (e + 1.0), x);
+}
 
 msk_mlp *msk_mlp_create(int nin, int nh1, int nh2, int ncoord, msk_error *err)
 {
@@ -131,15 +159,23 @@ static double forward(const msk_mlp *n, const double *x, forward_state *f)
         const double *w = n->w1 + (size_t)j * n->nin;
         double a = n->b1[j];
         for (int i = 0; i < n->nin; i++) a += w[i] * f->z[i];
-        f->h1[j] = tanh(a);
+        f->h1[j] = a;
+    }
+#pragma omp simd
+    for (int j = 0; j < n->nh1; j++) {
+        f->h1[j] = tanh_vector(f->h1[j]);
         f->d1[j] = 1.0 - f->h1[j] * f->h1[j];
     }
-    double y = n->b3;
     for (int j = 0; j < n->nh2; j++) {
         const double *w = n->w2 + (size_t)j * n->nh1;
         double a = n->b2[j];
         for (int i = 0; i < n->nh1; i++) a += w[i] * f->h1[i];
-        f->h2[j] = tanh(a);
+        f->h2[j] = a;
+    }
+    double y = n->b3;
+#pragma omp simd reduction(+ : y)
+    for (int j = 0; j < n->nh2; j++) {
+        f->h2[j] = tanh_vector(f->h2[j]);
         f->d2[j] = 1.0 - f->h2[j] * f->h2[j];
         y += n->w3[j] * f->h2[j];
     }

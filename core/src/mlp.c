@@ -39,6 +39,59 @@ static inline double tanh_vector(double x)
     return copysign(1.0 - 2.0 / (e + 1.0), x);
 }
 
+/* Vector width the packed layout pads to (8 doubles: one AVX-512 register,
+ * two AVX2 ones). */
+#define LANES 8
+
+static int round_up(int n) { return (n + LANES - 1) / LANES * LANES; }
+
+/* Packed blocks: P1 = W1^T (nin x nh1_pad), R1 = W1 rows (nh1 x nin_pad),
+ * P2 = W2^T (nh1 x nh2_pad), R2 = W2 rows (nh2 x nh1_pad), b1 (nh1_pad),
+ * b2, w3 (nh2_pad). Zero padding makes every inner loop whole vectors. */
+typedef struct packed_view {
+    double *p1, *r1, *p2, *r2, *b1, *b2, *w3;
+} packed_view;
+
+static size_t packed_size(int nin, int nh1, int nh2)
+{
+    int ip = round_up(nin), h1 = round_up(nh1), h2 = round_up(nh2);
+    return (size_t)nin * h1 + (size_t)nh1 * ip + (size_t)nh1 * h2 + (size_t)nh2 * h1 + h1 + 2 * (size_t)h2;
+}
+
+static packed_view packed_of(const msk_mlp *n)
+{
+    packed_view v;
+    v.p1 = n->packed;
+    v.r1 = v.p1 + (size_t)n->nin * n->nh1_pad;
+    v.p2 = v.r1 + (size_t)n->nh1 * n->nin_pad;
+    v.r2 = v.p2 + (size_t)n->nh1 * n->nh2_pad;
+    v.b1 = v.r2 + (size_t)n->nh2 * n->nh1_pad;
+    v.b2 = v.b1 + n->nh1_pad;
+    v.w3 = v.b2 + n->nh2_pad;
+    return v;
+}
+
+void msk_mlp_prepare(msk_mlp *n)
+{
+    memset(n->packed, 0, sizeof(double) * packed_size(n->nin, n->nh1, n->nh2));
+    packed_view v = packed_of(n);
+    for (int j = 0; j < n->nh1; j++)
+        for (int i = 0; i < n->nin; i++) {
+            double w = n->w1[(size_t)j * n->nin + i];
+            v.p1[(size_t)i * n->nh1_pad + j] = w;
+            v.r1[(size_t)j * n->nin_pad + i] = w;
+        }
+    for (int j = 0; j < n->nh2; j++)
+        for (int i = 0; i < n->nh1; i++) {
+            double w = n->w2[(size_t)j * n->nh1 + i];
+            v.p2[(size_t)i * n->nh2_pad + j] = w;
+            v.r2[(size_t)j * n->nh1_pad + i] = w;
+        }
+    memcpy(v.b1, n->b1, sizeof(double) * (size_t)n->nh1);
+    memcpy(v.b2, n->b2, sizeof(double) * (size_t)n->nh2);
+    memcpy(v.w3, n->w3, sizeof(double) * (size_t)n->nh2);
+}
+
 msk_mlp *msk_mlp_create(int nin, int nh1, int nh2, int ncoord, msk_error *err)
 {
     if (nin < 1 || nin > MSK_MLP_MAX_IN || nh1 < 1 || nh1 > MSK_MLP_MAX_HIDDEN || nh2 < 1 ||
@@ -60,13 +113,18 @@ msk_mlp *msk_mlp_create(int nin, int nh1, int nh2, int ncoord, msk_error *err)
     n->w2 = calloc((size_t)(nh2 * nh1), sizeof(double));
     n->b2 = calloc((size_t)nh2, sizeof(double));
     n->w3 = calloc((size_t)nh2, sizeof(double));
-    if (!n->in_mean || !n->in_scale || !n->w1 || !n->b1 || !n->w2 || !n->b2 || !n->w3) {
+    n->nin_pad = round_up(nin);
+    n->nh1_pad = round_up(nh1);
+    n->nh2_pad = round_up(nh2);
+    n->packed = aligned_alloc(64, (packed_size(nin, nh1, nh2) * sizeof(double) + 63) / 64 * 64);
+    if (!n->in_mean || !n->in_scale || !n->w1 || !n->b1 || !n->w2 || !n->b2 || !n->w3 || !n->packed) {
         msk_mlp_destroy(n);
         msk_error_set(err, "out of memory");
         return NULL;
     }
     for (int i = 0; i < nin; i++) n->in_scale[i] = 1.0;
     n->out_scale = 1.0;
+    msk_mlp_prepare(n);
     return n;
 }
 
@@ -80,6 +138,7 @@ void msk_mlp_destroy(msk_mlp *n)
     free(n->w2);
     free(n->b2);
     free(n->w3);
+    free(n->packed);
     free(n);
 }
 
@@ -104,7 +163,11 @@ static void transfer(msk_mlp *n, double *theta, int to_theta)
 }
 
 void msk_mlp_get_params(const msk_mlp *n, double *theta) { transfer((msk_mlp *)n, theta, 1); }
-void msk_mlp_set_params(msk_mlp *n, const double *theta) { transfer(n, (double *)theta, 0); }
+void msk_mlp_set_params(msk_mlp *n, const double *theta)
+{
+    transfer(n, (double *)theta, 0);
+    msk_mlp_prepare(n);
+}
 
 msk_mlp *msk_mlp_copy(const msk_mlp *n)
 {
@@ -145,39 +208,57 @@ int msk_mlp_check(const msk_mlp *n, msk_error *err)
     return MSK_OK;
 }
 
-/* Forward pass: z, h1, d1, h2, d2; returns y. */
+/* Forward pass: z, h1, d1, h2, d2 (padded lengths); returns y. */
 typedef struct forward_state {
     double z[MSK_MLP_MAX_IN];
     double h1[MSK_MLP_MAX_HIDDEN], d1[MSK_MLP_MAX_HIDDEN];
     double h2[MSK_MLP_MAX_HIDDEN], d2[MSK_MLP_MAX_HIDDEN];
 } forward_state;
 
+/* out[0..len) += sum_i x[i] * P[i * len + (0..len)], len a multiple of
+ * LANES: blocks of 16 (then 8) outputs stay in registers across i. */
+static inline void gemv_columns(double *restrict out, const double *restrict P, const double *restrict x,
+                                int n, int len)
+{
+    int j = 0;
+    for (; j + 2 * LANES <= len; j += 2 * LANES) {
+        double acc[2 * LANES];
+        for (int l = 0; l < 2 * LANES; l++) acc[l] = out[j + l];
+        for (int i = 0; i < n; i++) {
+            const double *w = P + (size_t)i * len + j;
+            for (int l = 0; l < 2 * LANES; l++) acc[l] += x[i] * w[l];
+        }
+        for (int l = 0; l < 2 * LANES; l++) out[j + l] = acc[l];
+    }
+    for (; j < len; j += LANES) {
+        double acc[LANES];
+        for (int l = 0; l < LANES; l++) acc[l] = out[j + l];
+        for (int i = 0; i < n; i++) {
+            const double *w = P + (size_t)i * len + j;
+            for (int l = 0; l < LANES; l++) acc[l] += x[i] * w[l];
+        }
+        for (int l = 0; l < LANES; l++) out[j + l] = acc[l];
+    }
+}
+
 static double forward(const msk_mlp *n, const double *x, forward_state *f)
 {
+    packed_view v = packed_of(n);
+    int h1p = n->nh1_pad, h2p = n->nh2_pad;
     for (int i = 0; i < n->nin; i++) f->z[i] = (x[i] - n->in_mean[i]) / n->in_scale[i];
-    for (int j = 0; j < n->nh1; j++) {
-        const double *w = n->w1 + (size_t)j * n->nin;
-        double a = n->b1[j];
-        for (int i = 0; i < n->nin; i++) a += w[i] * f->z[i];
-        f->h1[j] = a;
-    }
-#pragma omp simd
-    for (int j = 0; j < n->nh1; j++) {
+    memcpy(f->h1, v.b1, sizeof(double) * (size_t)h1p);
+    gemv_columns(f->h1, v.p1, f->z, n->nin, h1p);
+    for (int j = 0; j < h1p; j++) {
         f->h1[j] = tanh_vector(f->h1[j]);
         f->d1[j] = 1.0 - f->h1[j] * f->h1[j];
     }
-    for (int j = 0; j < n->nh2; j++) {
-        const double *w = n->w2 + (size_t)j * n->nh1;
-        double a = n->b2[j];
-        for (int i = 0; i < n->nh1; i++) a += w[i] * f->h1[i];
-        f->h2[j] = a;
-    }
+    memcpy(f->h2, v.b2, sizeof(double) * (size_t)h2p);
+    gemv_columns(f->h2, v.p2, f->h1, n->nh1, h2p);
     double y = n->b3;
-#pragma omp simd reduction(+ : y)
-    for (int j = 0; j < n->nh2; j++) {
+    for (int j = 0; j < h2p; j++) {
         f->h2[j] = tanh_vector(f->h2[j]);
         f->d2[j] = 1.0 - f->h2[j] * f->h2[j];
-        y += n->w3[j] * f->h2[j];
+        y += v.w3[j] * f->h2[j];
     }
     return y;
 }
@@ -188,23 +269,20 @@ double msk_mlp_value(const msk_mlp *n, const double *x)
     return n->out_mean + n->out_scale * forward(n, x, &f);
 }
 
-/* u1 = W2^T (d2 . w3); grad_z = W1^T (d1 . u1). */
+/* u1 = W2^T (d2 . w3); grad_z = W1^T (d1 . u1); u1 has nh1_pad entries. */
 static void backward(const msk_mlp *n, const forward_state *f, double *u1, double *grad)
 {
-    for (int i = 0; i < n->nh1; i++) u1[i] = 0.0;
-    for (int j = 0; j < n->nh2; j++) {
-        double v = f->d2[j] * n->w3[j];
-        const double *w = n->w2 + (size_t)j * n->nh1;
-        for (int i = 0; i < n->nh1; i++) u1[i] += w[i] * v;
-    }
-    for (int k = 0; k < n->nin; k++) grad[k] = 0.0;
-    for (int j = 0; j < n->nh1; j++) {
-        double v = f->d1[j] * u1[j];
-        const double *w = n->w1 + (size_t)j * n->nin;
-        for (int k = 0; k < n->nin; k++) grad[k] += w[k] * v;
-    }
+    packed_view v = packed_of(n);
+    int h1p = n->nh1_pad, ip = n->nin_pad;
+    double g[MSK_MLP_MAX_IN], c2[MSK_MLP_MAX_HIDDEN], c1[MSK_MLP_MAX_HIDDEN];
+    for (int j = 0; j < n->nh2; j++) c2[j] = f->d2[j] * v.w3[j];
+    memset(u1, 0, sizeof(double) * (size_t)h1p);
+    gemv_columns(u1, v.r2, c2, n->nh2, h1p);
+    for (int j = 0; j < n->nh1; j++) c1[j] = f->d1[j] * u1[j];
+    memset(g, 0, sizeof(double) * (size_t)ip);
+    gemv_columns(g, v.r1, c1, n->nh1, ip);
     /* dl/dx = out_scale * dy/dz / in_scale */
-    for (int k = 0; k < n->nin; k++) grad[k] *= n->out_scale / n->in_scale[k];
+    for (int k = 0; k < n->nin; k++) grad[k] = g[k] * (n->out_scale / n->in_scale[k]);
 }
 
 double msk_mlp_gradient(const msk_mlp *n, const double *x, double *grad)

@@ -594,6 +594,7 @@ static msk_mlp *read_network(const msk_h5_file *f, hid_t file, msk_weights_meta 
         msk_mlp_destroy(n);
         return NULL;
     }
+    msk_mlp_prepare(n); /* the arrays were read in place */
     return n;
 }
 

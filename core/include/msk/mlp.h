@@ -27,6 +27,10 @@ typedef struct msk_mlp {
     double *w1, *b1;         /* nh1 x nin, nh1                              */
     double *w2, *b2;         /* nh2 x nh1, nh2                              */
     double *w3, b3;          /* nh2                                         */
+    /* Derived by msk_mlp_prepare (msk_mlp_set_params calls it): the weights
+     * zero-padded to whole vectors, in the layouts the evaluator streams. */
+    int nin_pad, nh1_pad, nh2_pad;
+    double *packed;
 } msk_mlp;
 
 /* Allocates a network of the given shape (weights zero, normalisation
@@ -40,6 +44,11 @@ void msk_mlp_destroy(msk_mlp *n);
 int msk_mlp_nparam(const msk_mlp *n);
 void msk_mlp_get_params(const msk_mlp *n, double *theta);
 void msk_mlp_set_params(msk_mlp *n, const double *theta);
+
+/* Refreshes the evaluator's packed copy after w1..b3 were written directly
+ * (msk_mlp_set_params does this itself). The normalisation fields are read
+ * as they are. */
+void msk_mlp_prepare(msk_mlp *n);
 
 /* Fails (naming the field) for a non-finite weight or normalisation, or a
  * non-positive scale. */

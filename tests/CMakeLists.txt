@@ -25,6 +25,9 @@ foreach(name test_dataset test_weights)
   endif()
 endforeach()
 
+# test_train_known trains through the trainer's library.
+target_link_libraries(test_train_known PRIVATE trainer_core)
+
 # Comparison tools used by the script tests.
 foreach(tool tsv_compare osim_compare dataset_check weights_example)
   add_executable(${tool} ${tool}.c)

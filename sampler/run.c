@@ -29,7 +29,7 @@
 #include "msk/rng.h"
 #include "msk/scale.h"
 #include "msk/sha256.h"
-#include "plan.h"
+#include "msk/plan.h"
 #include "run.h"
 
 enum { STREAM_FACTORS = 1, STREAM_POSE = 2 };
@@ -53,7 +53,7 @@ typedef struct muscle_job {
 typedef struct run_state {
     const run_options *opt;
     msk_model *model;
-    sampler_plan plan;
+    msk_plan plan;
     char sha[65];
     int njob;
     muscle_job *jobs;
@@ -165,7 +165,7 @@ static int setup_job(run_state *s, muscle_job *j, int muscle, msk_error *err)
     if (j->njoint < 0) return msk_error_set(err, "out of memory");
     j->nin = 3 * j->nbody + j->ncoord;
     j->nout = 1 + j->ncoord;
-    j->nsample = sampler_plan_samples(&s->plan, j->ncoord);
+    j->nsample = msk_plan_samples(&s->plan, j->ncoord);
     j->base = j->nsample / s->plan.nmodel;
     j->extra = j->nsample % s->plan.nmodel;
     if (job_names(m, j)) return msk_error_set(err, "out of memory");
@@ -643,8 +643,8 @@ static int prepare(run_state *s, msk_error *err)
         return msk_error_set(err, "%s exists: use --force to overwrite it", o->out_path);
     if (!(s->model = msk_osim_read(o->model_path, err))) return MSK_FAIL;
     if (msk_sha256_file(o->model_path, s->sha, err)) return MSK_FAIL;
-    if (sampler_plan_load(&s->plan, o->plan_path, s->model, err)) return MSK_FAIL;
-    if (o->nmodel > 0 && sampler_plan_set_models(&s->plan, s->model, o->nmodel, err)) return MSK_FAIL;
+    if (msk_plan_load(&s->plan, o->plan_path, s->model, err)) return MSK_FAIL;
+    if (o->nmodel > 0 && msk_plan_set_models(&s->plan, s->model, o->nmodel, err)) return MSK_FAIL;
     if (select_muscles(s, err) || draw_factors(s, err)) return MSK_FAIL;
     choose_chunks(s);
     for (int c = 0; c < s->nchunk; c++) {
@@ -669,7 +669,7 @@ static void cleanup(run_state *s)
     free(s->jobs);
     free(s->factors);
     free(s->parts_dir);
-    sampler_plan_free(&s->plan);
+    msk_plan_free(&s->plan);
     msk_model_destroy(s->model);
 }
 

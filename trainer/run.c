@@ -21,6 +21,7 @@
 #include <omp.h>
 #endif
 
+#include "msk/json.h"
 #include "msk/dataset.h"
 #include "msk/progress.h"
 #include "msk/sha256.h"
@@ -436,32 +437,15 @@ static int train_all(run_state *s, msk_error *err)
 }
 
 /* ---- summary ------------------------------------------------------------ */
-static void json_string(FILE *f, const char *s)
-{
-    fputc('"', f);
-    for (const unsigned char *p = (const unsigned char *)s; *p; p++) {
-        if (*p == '"' || *p == '\\') fprintf(f, "\\%c", *p);
-        else if (*p < 0x20) fprintf(f, "\\u%04x", *p);
-        else fputc(*p, f);
-    }
-    fputc('"', f);
-}
-
-static void json_number(FILE *f, double v)
-{
-    if (isfinite(v)) fprintf(f, "%.6g", v);
-    else fputs("null", f);
-}
-
 /* {"coordinate": value in mm, ...} */
 static void json_moments(FILE *f, const msk_weights_meta *m, const double *v)
 {
     fputc('{', f);
     for (int k = 0; k < m->ncoord; k++) {
         fputs(k ? ", " : "", f);
-        json_string(f, m->in_names[m->nin - m->ncoord + k]);
+        msk_json_string(f, m->in_names[m->nin - m->ncoord + k]);
         fputs(": ", f);
-        json_number(f, v[k] * 1e3);
+        msk_json_number(f, v[k] * 1e3);
     }
     fputc('}', f);
 }
@@ -471,11 +455,11 @@ static void write_json(const run_state *s, FILE *f, double wall)
     const trainer_run_options *o = s->o;
     fputs("{\n  \"format\": \"morphosim-training-summary\",\n  \"format_version\": 1,\n", f);
     fputs("  \"program_version\": ", f);
-    json_string(f, MSK_VERSION);
+    msk_json_string(f, MSK_VERSION);
     fputs(",\n  \"dataset_file\": ", f);
-    json_string(f, o->data_path);
+    msk_json_string(f, o->data_path);
     fprintf(f, ",\n  \"dataset_sha256\": \"%s\",\n  \"model_sha256\": ", s->sha);
-    json_string(f, s->model_sha ? s->model_sha : "");
+    msk_json_string(f, s->model_sha ? s->model_sha : "");
     fprintf(f, ",\n  \"threads\": %d,\n  \"wall_seconds\": %.3f,\n", s->threads, wall);
     fprintf(f, "  \"muscles_trained\": %d,\n  \"muscles_skipped\": %d,\n  \"muscles_kept\": %d,\n", s->ntrain,
             s->nskipped, s->nkept);
@@ -492,7 +476,7 @@ static void write_json(const run_state *s, FILE *f, double wall)
         const msk_weights_meta *m = j->meta;
         fputs(k ? ",\n    {" : "\n    {", f);
         fputs("\"muscle\": ", f);
-        json_string(f, j->mu->name);
+        msk_json_string(f, j->mu->name);
         fprintf(f, ", \"status\": \"%s\", \"nin\": %d, \"ncoord\": %d, \"hidden\": [%d, %d], ",
                 j->kept ? "kept" : j->skipped ? "skipped" : "trained", j->mu->nin, j->ncoord, j->nh1, j->nh2);
         fprintf(f, "\"epochs\": %d, \"batch\": %d, \"seed\": %llu, \"learning_rate\": %.17g, "
@@ -501,24 +485,24 @@ static void write_json(const run_state *s, FILE *f, double wall)
         fputs("\"inputs\": [", f);
         for (int i = 0; i < j->mu->nin; i++) {
             fputs(i ? ", " : "", f);
-            json_string(f, j->mu->in_names[i]);
+            msk_json_string(f, j->mu->in_names[i]);
         }
         fprintf(f, "], \"ntrain\": %lld, \"nval\": %lld, \"nval_models\": %d, \"best_epoch\": %d, ",
                 (long long)m->ntrain, (long long)m->nval, m->nval_models, m->best_epoch);
         fputs("\"val_rmse_length_mm\": ", f);
-        json_number(f, m->val_rmse_length * 1e3);
+        msk_json_number(f, m->val_rmse_length * 1e3);
         fputs(", \"val_max_length_mm\": ", f);
-        json_number(f, m->val_max_length * 1e3);
+        msk_json_number(f, m->val_max_length * 1e3);
         fputs(", \"val_rmse_moment_mm\": ", f);
         json_moments(f, m, m->val_rmse_moment);
         fputs(", \"val_max_moment_mm\": ", f);
         json_moments(f, m, m->val_max_moment);
         fputs(", \"train_rmse_length_mm\": ", f);
-        json_number(f, m->train_rmse_length * 1e3);
+        msk_json_number(f, m->train_rmse_length * 1e3);
         fputs(", \"train_rmse_moment_mm\": ", f);
         json_moments(f, m, m->train_rmse_moment);
         fputs(", \"seconds\": ", f);
-        json_number(f, m->train_seconds);
+        msk_json_number(f, m->train_seconds);
         fputc('}', f);
     }
     fputs("\n  ]\n}\n", f);

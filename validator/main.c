@@ -1,9 +1,145 @@
-/* validator - placeholder until its issue is implemented: it says so and fails, so
- * that nothing pretends to work. */
+/* validator - decides, muscle by muscle, which networks later stages may use.
+ *
+ *   validator run --model M.osim --weights weights/NAME/ --out reports/NAME/
+ *                 [--test-models 200] [--poses 60] [--seed S] [--threads N]
+ *                 [--thresholds length=2,moment=3] [--allow-partial]
+ *
+ * The static audit (audit.c) scores every network against the core geometry
+ * on models and poses never used in training; passing networks are listed
+ * with their SHA-256 in weights/NAME/vetted.json; reports/NAME/ gets
+ * summary.json, audit.tsv and index.html. Exit status 0 when every muscle
+ * passes (or --allow-partial), 1 otherwise or on error, 2 bad usage. */
 #include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
-int main(void)
+#include "audit.h"
+#include "msk/cli.h"
+#include "msk/dataset.h"
+#include "msk/osim.h"
+#include "msk/sha256.h"
+#include "msk/tsv.h"
+#include "report.h"
+
+enum {
+    OPT_MODEL, OPT_WEIGHTS, OPT_OUT, OPT_TEST_MODELS, OPT_POSES, OPT_SEED, OPT_THREADS, OPT_THRESHOLDS,
+    OPT_ALLOW_PARTIAL, /* flag */
+    NOPT
+};
+#define BIT(o) MSK_CLI_BIT(o)
+
+static const char *const option_names[NOPT] = {
+    "--model", "--weights", "--out", "--test-models", "--poses", "--seed", "--threads", "--thresholds",
+    "--allow-partial",
+};
+
+/* "length=2,moment=3" in millimetres (either part may be left out). */
+static int parse_thresholds(const char *value, audit_config *c)
 {
-    fputs("validator: not yet implemented\n", stderr);
-    return 2;
+    char buf[256];
+    if (strlen(value) >= sizeof buf) return -1;
+    strcpy(buf, value);
+    for (char *save = NULL, *part = strtok_r(buf, ",", &save); part; part = strtok_r(NULL, ",", &save)) {
+        char *eq = strchr(part, '=');
+        double v;
+        if (!eq || msk_parse_double(eq + 1, &v) || !(v > 0)) return -1;
+        *eq = '\0';
+        if (strcmp(part, "length") == 0) c->length_threshold = v * 1e-3;
+        else if (strcmp(part, "moment") == 0) c->moment_threshold = v * 1e-3;
+        else return -1;
+    }
+    return 0;
+}
+
+static int parse_config(const char *const *opt, audit_config *c)
+{
+    *c = (audit_config){200, 2, 60, 2e-3, 3e-3};
+    double v;
+    if (opt[OPT_TEST_MODELS]) {
+        if (msk_cli_count("validator", "--test-models", opt[OPT_TEST_MODELS], 0, 100000, &v)) return MSK_EXIT_USAGE;
+        c->test_models = (int)v;
+    }
+    if (opt[OPT_POSES]) {
+        if (msk_cli_count("validator", "--poses", opt[OPT_POSES], 1, 100000, &v)) return MSK_EXIT_USAGE;
+        c->poses_per_model = (int)v;
+    }
+    if (opt[OPT_SEED]) {
+        if (msk_cli_count("validator", "--seed", opt[OPT_SEED], 0, 9007199254740992.0, &v)) return MSK_EXIT_USAGE;
+        c->seed = (uint64_t)v;
+    }
+    if (opt[OPT_THREADS]) {
+        if (msk_cli_count("validator", "--threads", opt[OPT_THREADS], 1, 1024, &v)) return MSK_EXIT_USAGE;
+#ifdef _OPENMP
+        omp_set_num_threads((int)v);
+#endif
+    }
+    if (opt[OPT_THRESHOLDS] && parse_thresholds(opt[OPT_THRESHOLDS], c)) {
+        fprintf(stderr, "validator: --thresholds: '%s' is not length=MM,moment=MM\n", opt[OPT_THRESHOLDS]);
+        return MSK_EXIT_USAGE;
+    }
+    return 0;
+}
+
+static void print_outcome(const report_context *rc)
+{
+    const audit_result *r = rc->audit;
+    int passed = 0;
+    for (int i = 0; i < r->nmuscle; i++) passed += r->muscles[i].pass;
+    fprintf(stderr, "validator: %d of %d muscles pass (%lld samples each, %.1f s); vetted list in %s/vetted.json\n",
+            passed, r->nmuscle, (long long)r->samples, r->seconds, rc->weights_dir);
+    for (int i = 0; i < r->nmuscle; i++)
+        if (!r->muscles[i].pass)
+            fprintf(stderr, "validator: FAILED %s: %s\n", MSK_NAME(rc->model, rc->model->muscles[r->muscles[i].muscle].name),
+                    r->muscles[i].reason);
+}
+
+static int run_run(const char *const *opt, msk_error *err)
+{
+    audit_config config;
+    int usage = parse_config(opt, &config);
+    if (usage) return usage;
+    msk_model *m = msk_osim_read(opt[OPT_MODEL], err);
+    if (!m) return MSK_EXIT_ERROR;
+    audit_result r;
+    report_context rc = {m, opt[OPT_MODEL], "", opt[OPT_WEIGHTS], opt[OPT_OUT], &config, &r};
+    int status = msk_sha256_file(opt[OPT_MODEL], rc.model_sha256, err);
+    if (!status) status = audit_run(m, opt[OPT_WEIGHTS], &config, &r, err);
+    if (!status) status = report_vetted(&rc, err);
+    if (!status) status = report_summary(&rc, err);
+    if (!status) status = report_html(&rc, err);
+    int all_pass = 1;
+    if (!status) {
+        print_outcome(&rc);
+        for (int i = 0; i < r.nmuscle; i++) all_pass &= r.muscles[i].pass;
+    }
+    audit_free(&r);
+    msk_model_destroy(m);
+    if (status) return MSK_EXIT_ERROR;
+    if (!all_pass && !opt[OPT_ALLOW_PARTIAL]) {
+        msk_error_set(err, "some muscles failed (listed above; see %s/index.html); --allow-partial accepts that",
+                      opt[OPT_OUT]);
+        return MSK_EXIT_ERROR;
+    }
+    return 0;
+}
+
+static const msk_cli_command commands[] = {
+    {"run",
+     "--model M.osim --weights weights/NAME/ --out reports/NAME/ [--test-models 200] [--poses 60] [--seed S] "
+     "[--threads N] [--thresholds length=2,moment=3] [--allow-partial]",
+     BIT(OPT_MODEL) | BIT(OPT_WEIGHTS) | BIT(OPT_OUT) | BIT(OPT_TEST_MODELS) | BIT(OPT_POSES) | BIT(OPT_SEED) |
+         BIT(OPT_THREADS) | BIT(OPT_THRESHOLDS) | BIT(OPT_ALLOW_PARTIAL),
+     BIT(OPT_MODEL) | BIT(OPT_WEIGHTS) | BIT(OPT_OUT), run_run},
+};
+
+int main(int argc, char **argv)
+{
+    msk_dataset_quiet_exit();
+    static const msk_cli cli = {"validator", NOPT, option_names, BIT(OPT_ALLOW_PARTIAL), commands, 1,
+                                "run: static audit of every muscle's network against the core geometry on fresh "
+                                "models and poses; thresholds in mm on the RMSE of l_mt and of each moment arm."};
+    return msk_cli_main(&cli, argc, argv);
 }

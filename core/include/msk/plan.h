@@ -1,12 +1,12 @@
-/* plan.h - what `sampler run` samples: number of models, the range of the
+/* msk/plan.h - what `sampler run` samples (and the validator tests): number of models, the range of the
  * scale factors and how bodies share them (groups), the pose ranges and the
  * number of samples per muscle. Format: data/README.md ("Plans"). */
-#ifndef SAMPLER_PLAN_H
-#define SAMPLER_PLAN_H
+#ifndef MSK_PLAN_H
+#define MSK_PLAN_H
 
 #include "msk/model.h"
 
-typedef struct sampler_plan {
+typedef struct msk_plan {
     int nmodel;
     double factor_lo, factor_hi;
     int ngroup;
@@ -16,24 +16,24 @@ typedef struct sampler_plan {
     unsigned char *has_range;    /* ncoord                                  */
     long samples[3];         /* per muscle with 1, 2, >= 3 coordinates      */
     char *text;              /* the effective plan, written as a plan file  */
-} sampler_plan;
+} msk_plan;
 
 /* The built-in plan (the paper's), then the directives of `path` if not
  * NULL: `models`, `factors` and `samples` replace the defaults, `range`
  * lines override per coordinate, and the first `group` line drops the
  * default groups. Names are resolved against the model. */
-int sampler_plan_load(sampler_plan *plan, const char *path, const msk_model *m,
+int msk_plan_load(msk_plan *plan, const char *path, const msk_model *m,
                       msk_error *err);
-void sampler_plan_free(sampler_plan *plan);
+void msk_plan_free(msk_plan *plan);
 
 /* Overrides the number of models (command line), keeping text in step. */
-int sampler_plan_set_models(sampler_plan *plan, const msk_model *m, int nmodel,
+int msk_plan_set_models(msk_plan *plan, const msk_model *m, int nmodel,
                             msk_error *err);
 
 /* Samples for a muscle spanning ncoord coordinates. */
-long sampler_plan_samples(const sampler_plan *plan, int ncoord);
+long msk_plan_samples(const msk_plan *plan, int ncoord);
 
 /* The built-in plan's text. */
-extern const char sampler_default_plan[];
+extern const char msk_plan_default_text[];
 
 #endif

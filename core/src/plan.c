@@ -13,9 +13,9 @@
 #include <string.h>
 
 #include "msk/tsv.h"
-#include "plan.h"
+#include "msk/plan.h"
 
-const char sampler_default_plan[] =
+const char msk_plan_default_text[] =
     "# morphosim sampling plan: the paper's (2000 models, factors U(0.8, 1.2),\n"
     "# 18 bodies x 3 axes, running ranges of the reference implementation)\n"
     "models 2000\n"
@@ -86,14 +86,14 @@ static int count(const plan_reader *r, const char *word, long *v, msk_error *err
     return MSK_OK;
 }
 
-static void drop_groups(sampler_plan *p, int nbody)
+static void drop_groups(msk_plan *p, int nbody)
 {
     for (int g = 0; g < p->ngroup; g++) free(p->group_names[g]);
     p->ngroup = 0;
     for (int b = 0; b < nbody; b++) p->body_group[b] = -1;
 }
 
-static int add_group(plan_reader *r, sampler_plan *p, char **w, int n, msk_error *err)
+static int add_group(plan_reader *r, msk_plan *p, char **w, int n, msk_error *err)
 {
     if (n < 3) return msk_error_set(err, "%s:%d: group needs a name and at least one body", r->file, r->line);
     if (!r->groups_replaced) {
@@ -126,7 +126,7 @@ static int name_matches(const char *pattern, const char *name)
     return strcmp(pattern, name) == 0;
 }
 
-static int add_range(const plan_reader *r, sampler_plan *p, char **w, int n, msk_error *err)
+static int add_range(const plan_reader *r, msk_plan *p, char **w, int n, msk_error *err)
 {
     double lo, hi, unit;
     if (n != 5) return msk_error_set(err, "%s:%d: expected 'range COORDINATE LO HI deg|rad|m'", r->file, r->line);
@@ -147,7 +147,7 @@ static int add_range(const plan_reader *r, sampler_plan *p, char **w, int n, msk
     return MSK_OK;
 }
 
-static int directive(plan_reader *r, sampler_plan *p, char **w, int n, msk_error *err)
+static int directive(plan_reader *r, msk_plan *p, char **w, int n, msk_error *err)
 {
     if (strcmp(w[0], "models") == 0 && n == 2) {
         long v;
@@ -173,7 +173,7 @@ static int directive(plan_reader *r, sampler_plan *p, char **w, int n, msk_error
     return msk_error_set(err, "%s:%d: unknown or malformed directive '%s'", r->file, r->line, w[0]);
 }
 
-static int parse_text(plan_reader *r, sampler_plan *p, char *text, msk_error *err)
+static int parse_text(plan_reader *r, msk_plan *p, char *text, msk_error *err)
 {
     char *save = NULL;
     r->line = 0;
@@ -216,7 +216,7 @@ static char *read_text(const char *path, msk_error *err)
 }
 
 /* The effective plan as plan-file text, stored in the dataset. */
-static int write_text(sampler_plan *p, const msk_model *m, msk_error *err)
+static int write_text(msk_plan *p, const msk_model *m, msk_error *err)
 {
     char *buf = NULL;
     size_t size = 0;
@@ -238,14 +238,14 @@ static int write_text(sampler_plan *p, const msk_model *m, msk_error *err)
     return buf ? MSK_OK : msk_error_set(err, "out of memory");
 }
 
-int sampler_plan_load(sampler_plan *p, const char *path, const msk_model *m, msk_error *err)
+int msk_plan_load(msk_plan *p, const char *path, const msk_model *m, msk_error *err)
 {
     memset(p, 0, sizeof *p);
     p->body_group = malloc(sizeof *p->body_group * (size_t)m->nbody);
     p->range_lo = calloc((size_t)m->ncoord + 1, sizeof *p->range_lo);
     p->range_hi = calloc((size_t)m->ncoord + 1, sizeof *p->range_hi);
     p->has_range = calloc((size_t)m->ncoord + 1, 1);
-    char *text = strdup(sampler_default_plan);
+    char *text = strdup(msk_plan_default_text);
     if (!p->body_group || !p->range_lo || !p->range_hi || !p->has_range || !text) {
         free(text);
         return msk_error_set(err, "out of memory");
@@ -263,7 +263,7 @@ int sampler_plan_load(sampler_plan *p, const char *path, const msk_model *m, msk
     return status ? MSK_FAIL : write_text(p, m, err);
 }
 
-void sampler_plan_free(sampler_plan *p)
+void msk_plan_free(msk_plan *p)
 {
     for (int g = 0; g < p->ngroup; g++) free(p->group_names[g]);
     free(p->group_names);
@@ -275,7 +275,7 @@ void sampler_plan_free(sampler_plan *p)
     memset(p, 0, sizeof *p);
 }
 
-int sampler_plan_set_models(sampler_plan *p, const msk_model *m, int nmodel, msk_error *err)
+int msk_plan_set_models(msk_plan *p, const msk_model *m, int nmodel, msk_error *err)
 {
     p->nmodel = nmodel;
     free(p->text);
@@ -283,7 +283,7 @@ int sampler_plan_set_models(sampler_plan *p, const msk_model *m, int nmodel, msk
     return write_text(p, m, err);
 }
 
-long sampler_plan_samples(const sampler_plan *p, int ncoord)
+long msk_plan_samples(const msk_plan *p, int ncoord)
 {
     return p->samples[ncoord >= 3 ? 2 : (ncoord < 1 ? 0 : ncoord - 1)];
 }

@@ -1,0 +1,60 @@
+/* audit.h - the static audit: every network against the core geometry on
+ * models and poses it has never seen, per muscle and coordinate. */
+#ifndef VALIDATOR_AUDIT_H
+#define VALIDATOR_AUDIT_H
+
+#include <stdint.h>
+#include "msk/mlp.h"
+#include "msk/model.h"
+#include "msk/weights.h"
+
+/* Error statistics of one output (l_mt or one moment arm), metres. Samples
+ * within 1 degree of a conditional path point's switch are counted apart:
+ * the path jumps there and a smooth network cannot follow. */
+typedef struct audit_stats {
+    int64_t n;
+    double rmse, max, p95, p99, share_under_1mm;
+    int64_t n_switch;
+    double rmse_switch, max_switch;
+} audit_stats;
+
+typedef struct audit_muscle {
+    int muscle;                    /* index in the model                  */
+    int have_network;
+    char weights_path[4096];
+    char weights_sha256[65];
+    msk_mlp *net;
+    msk_weights_meta meta;
+    int *source;                   /* per input: factor (b*3+axis) or -1-k for coordinate k */
+    audit_stats length;
+    audit_stats moment[MSK_MLP_MAX_IN];
+    double mirror_length, mirror_moment; /* max |net - twin net at mirrored inputs| */
+    int twin;                      /* index into the audit list, -1 none  */
+    int pass;
+    char reason[512];
+} audit_muscle;
+
+typedef struct audit_config {
+    int test_models;               /* random models (another seed)        */
+    uint64_t seed;
+    int poses_per_model;
+    double length_threshold, moment_threshold; /* RMSE limits, metres     */
+} audit_config;
+
+typedef struct audit_result {
+    int nmuscle;
+    audit_muscle *muscles;         /* model order                          */
+    int nmodel;                    /* test models used                     */
+    int64_t samples;               /* poses x models                       */
+    double seconds;
+} audit_result;
+
+/* Loads weights_dir/<muscle>.h5 for every muscle of the model (a missing or
+ * damaged file fails the whole run only when it cannot be read at all: it is
+ * an error naming the file), checks each network's inputs against the
+ * muscle's spec 3b definition, then evaluates on the test set. */
+int audit_run(const msk_model *generic, const char *weights_dir, const audit_config *c,
+              audit_result *r, msk_error *err);
+void audit_free(audit_result *r);
+
+#endif

@@ -1,0 +1,145 @@
+/* plot.h - the validator's PNG plots (issue 5): line plots, bar charts and
+ * heatmaps with titles, axis labels, nice ticks, grid lines and legends.
+ *
+ * The layout (axes, ticks, scaling, legends, colour maps) is C (plot.c); the
+ * pixels are drawn by a thin OpenCV shim (plot_shim.cpp), whose few primitives
+ * are declared at the end of this header.
+ *
+ * Every msk_plot_* function returns MSK_OK or MSK_FAIL with an msk_error that
+ * names the PNG path. A PNG is written to "<png>.tmp.<pid>", synced, then
+ * renamed over png, so png is either the old file or the complete new one.
+ * Strings are drawn with OpenCV's Hershey fonts: ASCII only (other bytes show
+ * as '?'); NULL strings are drawn as empty. Non-finite data (NaN, +-Inf) are
+ * skipped: gaps in lines, no bar, grey heatmap cells. */
+#ifndef MSK_VALIDATOR_PLOT_H
+#define MSK_VALIDATOR_PLOT_H
+
+#include <stddef.h>
+
+#include "msk/error.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* One curve: n points (x[i], y[i]); n may be 0 (x, y then may be NULL).
+ * A NULL or empty label keeps the series out of the legend. */
+typedef struct msk_plot_series {
+    const char *label;
+    int n;
+    const double *x, *y;
+    int dashed;
+} msk_plot_series;
+
+/* Canvas sizes (pixels). */
+enum {
+    MSK_PLOT_LINES_WIDTH = 1000,
+    MSK_PLOT_LINES_HEIGHT = 600,
+    MSK_PLOT_BARS_MIN_WIDTH = 1000,
+    MSK_PLOT_BARS_HEIGHT = 600,
+    MSK_PLOT_HEATMAP_WIDTH = 1000,
+    MSK_PLOT_HEATMAP_HEIGHT = 700
+};
+
+/* Line plot, 1000 x 600 px. Series i is drawn in colour i of a fixed
+ * colour-blind-safe palette (Okabe-Ito, 8 colours, then repeated), 2 px,
+ * dashed when series[i].dashed. Both axes span the finite data, widened to
+ * nice ticks. The legend box goes in the plot corner that hides no data, else
+ * to the right of the plot. nseries may be 0. */
+int msk_plot_lines(const char *png, const char *title, const char *xlabel, const char *ylabel,
+                   int nseries, const msk_plot_series *series, msk_error *err);
+
+/* Width of msk_plot_bars' canvas for ncat categories of ngroup bars:
+ * max(1000, 240 + ncat * max(18, 14 * ngroup)); its height is 600. */
+int msk_plot_bars_width(int ncat, int ngroup);
+
+/* Bar chart: ncat categories along x, ngroup bars per category;
+ * values[g * ncat + c] is the bar of group g in category c (ngroup x ncat,
+ * row-major). Category names are written horizontally when they all fit under
+ * their bars, else vertically (bottom to top), shortened with ".." beyond
+ * 180 px. nthreshold horizontal dashed lines at thresholds[t], labelled
+ * threshold_labels[t] (may be NULL) in the legend, which sits in a row between
+ * the title and the plot. The y axis always includes 0 and the thresholds.
+ * categories and group_labels may be NULL (no names / no legend entries). */
+int msk_plot_bars(const char *png, const char *title, const char *ylabel, int ncat, const char *const *categories,
+                  int ngroup, const char *const *group_labels, const double *values,
+                  int nthreshold, const double *thresholds, const char *const *threshold_labels, msk_error *err);
+
+/* Heatmap, 1000 x 700 px: values[i * nx + j] (ny x nx, row-major, row 0 at
+ * y0, column 0 at x0) as cells tiling [x0,x1] x [y0,y1] (the grid's outer
+ * edges, like matplotlib's imshow extent: cell (i, j) spans
+ * x0 + j (x1-x0)/nx .. x0 + (j+1) (x1-x0)/nx). Colours: viridis from the
+ * smallest finite value (dark blue) to the largest (yellow); non-finite cells
+ * grey. A colour bar on the right carries colorbar_label and ticks. The axes
+ * span exactly the extent (x1 < x0 or y1 < y0 reverse an axis; x0 == x1 is
+ * widened). */
+int msk_plot_heatmap(const char *png, const char *title, const char *xlabel, const char *ylabel,
+                     int nx, int ny, double x0, double x1, double y0, double y1, const double *values,
+                     const char *colorbar_label, msk_error *err);
+
+/* ---- Layout helpers (plot.c), public for the tests. ---- */
+
+/* Nice axis for data in [lo, hi] with about `target` intervals: a step of
+ * 1, 2 or 5 x 10^k and the range widened to multiples of it. Degenerate input
+ * (lo == hi, non-finite, lo > hi) gives a sensible non-empty range. Returns
+ * the number of ticks, *axis_lo + i * *step for i = 0 .. n-1. */
+int msk_plot_nice_axis(double lo, double hi, int target, double *axis_lo, double *axis_hi,
+                       double *step);
+
+/* The nice step after `step` (1 -> 2 -> 5 -> 10 x 10^k). */
+double msk_plot_next_step(double step);
+
+/* Tick label of v on an axis of nice step `step` whose largest |tick| is
+ * maxabs: as many decimals as the step needs ("0.25" is never asked for:
+ * steps are 1/2/5 x 10^k), "0" for zero, scientific ("1.5e-6") when the
+ * ticks are below 1e-5 or above 1e6. */
+void msk_plot_format_tick(double v, double step, double maxabs, char *buf, size_t size);
+
+/* Colour of t in [0, 1] (clamped; NaN gives 0) on a viridis-like map,
+ * interpolated between 11 samples of matplotlib's viridis. */
+void msk_plot_viridis(double t, unsigned char rgb[3]);
+
+/* ---- Drawing primitives (plot_shim.cpp, OpenCV). ----
+ * Coordinates are pixels, origin top-left, x right, y down; the drawing
+ * functions never fail on their own: an OpenCV error is kept in the canvas
+ * and reported by msk_canvas_encode_png. Lines and text are anti-aliased. */
+
+typedef struct msk_canvas msk_canvas;
+typedef struct msk_rgb { unsigned char r, g, b; } msk_rgb;
+
+/* NULL when out of memory or width/height not in 1..32767. */
+msk_canvas *msk_canvas_new(int width, int height, msk_rgb background);
+void msk_canvas_free(msk_canvas *c);
+
+/* Clips later polylines to [x0, x1) x [y0, y1); an empty rectangle clips to
+ * the whole canvas again. Rectangles and text are not clipped. */
+void msk_canvas_clip(msk_canvas *c, int x0, int y0, int x1, int y1);
+
+/* Polyline through n points (|coordinates| beyond 1e6 are clamped);
+ * thickness in px; dashed: 10 px dashes, 6 px gaps along the path. */
+void msk_canvas_polyline(msk_canvas *c, int n, const double *x, const double *y, msk_rgb colour,
+                         int thickness, int dashed);
+
+/* Axis-aligned rectangle [x0, x1) x [y0, y1): filled when thickness <= 0,
+ * else its outline. */
+void msk_canvas_rect(msk_canvas *c, int x0, int y0, int x1, int y1, msk_rgb colour, int thickness);
+
+/* Size of text's box (including descenders) at cap height `height` px, in
+ * the regular (bold = 0, Hershey simplex) or bold (duplex) font. */
+void msk_canvas_text_size(const char *text, double height, int bold, int *w, int *h);
+
+/* Draws text with its box's top-left corner at (x, y). vertical: rotated 90
+ * degrees counter-clockwise (read bottom to top); the box then is h wide and
+ * w high, still with its top-left corner at (x, y). */
+void msk_canvas_text(msk_canvas *c, const char *text, int x, int y, double height, int bold,
+                     msk_rgb colour, int vertical);
+
+/* The canvas as PNG bytes in *data (malloc'ed: free() it), *size bytes.
+ * MSK_FAIL with a message in msg (any earlier drawing error, or OpenCV's). */
+int msk_canvas_encode_png(const msk_canvas *c, unsigned char **data, size_t *size, char *msg,
+                          size_t msgsize);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

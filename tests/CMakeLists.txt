@@ -29,12 +29,17 @@ endforeach()
 target_link_libraries(test_train_known PRIVATE trainer_core)
 
 # Comparison tools used by the script tests.
-foreach(tool tsv_compare osim_compare dataset_check weights_example)
+foreach(tool tsv_compare osim_compare dataset_check weights_example perturb_weights)
   add_executable(${tool} ${tool}.c)
   target_link_libraries(${tool} PRIVATE msk)
 endforeach()
 
 find_program(BASH bash REQUIRED)
+
+# validator run: perturbed, damaged and foreign networks; same seed, same summary.
+add_test(NAME validator_cli
+         COMMAND ${BASH} ${CMAKE_CURRENT_SOURCE_DIR}/validator_cli.sh $<TARGET_FILE:sampler>
+                 $<TARGET_FILE:trainer> $<TARGET_FILE:validator> $<TARGET_FILE:perturb_weights>)
 
 # sampler run / export: determinism, kill + resume, round trip through eval,
 # bounds and uniformity, h5dump, damaged files.

@@ -16,6 +16,15 @@ extern "C" {
 double msk_function_eval(const msk_model *m, const msk_function *f, double x,
                          double *dydx);
 
+/* Value at x with first (*d1) and second (*d2) derivatives; d1 and d2 may be
+ * NULL. All three include the multiplier scale. The value and first
+ * derivative are computed exactly as msk_function_eval computes them (same
+ * operations, bit-identical); the second derivative of a SimmSpline is
+ * 2c + 6d dx on its interval (2c at an end knot) and 0 outside the knots,
+ * where the spline continues as a straight line. */
+double msk_function_eval2(const msk_model *m, const msk_function *f, double x,
+                          double *d1, double *d2);
+
 /* Coefficients b, c, d of OpenSim's SimmSpline (Forsythe-Malcolm-Moler end
  * conditions) for knots x[n], values y[n]. Knot spacings below 1e-7 are raised
  * to 1e-7 as OpenSim does. Fails for n < 2 or decreasing knots. */

@@ -1,0 +1,65 @@
+/* simbody_shim.h - the model as a Simbody multibody system (C API).
+ *
+ * A thin extern "C" layer over Simbody 3.7 (simbody_shim.cpp): the validator
+ * uses it to check the core kinematics against an independent multibody code
+ * and for forward dynamics. No Simbody type or C++ exception crosses this
+ * interface; every failure comes back as MSK_FAIL with an msk_error message.
+ *
+ * Mapping (one MobilizedBody per joint, in m->joint_order):
+ *  - a joint without coordinates (WeldJoint, or a CustomJoint whose axes have
+ *    none) is a MobilizedBody::Weld at X_PF * X_FM(constants);
+ *  - a joint that is exactly "rotation about z of F by its coordinate" (the
+ *    PinJoint: axis 1 = z, LinearFunction(1, 0), scale 1, all other axes
+ *    constant 0) is a MobilizedBody::Pin;
+ *  - every other joint is a MobilizedBody::FunctionBased with the joint's
+ *    coordinates as its q's (joint order), its six transform axes and
+ *    SimTK::Function objects that call msk_function_eval2 (value, first and
+ *    second derivative, multiplier scale included).
+ * For all of these qdot = u and each model coordinate k is exactly one
+ * mobility, so the generalised force of coordinate k is the mobility force of
+ * that mobility: N m for rotational, N for translational coordinates.
+ * Mass properties are the model's mass, mass centre and central inertia
+ * (shifted to the body origin for Simbody); gravity is m->gravity. */
+#ifndef MSK_SIMBODY_SHIM_H
+#define MSK_SIMBODY_SHIM_H
+
+#include "msk/error.h"
+#include "msk/model.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct msk_simbody msk_simbody;
+
+/* Multibody system equivalent to the model (which is copied: the caller may
+ * destroy it afterwards). fix_pelvis != 0 replaces every joint whose parent is
+ * ground by a weld at the pose given by q_fixed (ncoord entries; only the
+ * values of that joint's coordinates are used; q_fixed may be NULL for the
+ * coordinates' default values). NULL on failure. */
+msk_simbody *msk_simbody_create(const msk_model *m, int fix_pelvis,
+                                const double *q_fixed, msk_error *err);
+void msk_simbody_destroy(msk_simbody *s);
+
+/* Number of mobilities (free coordinates) of the system: ncoord minus the
+ * coordinates of welded joints. */
+int msk_simbody_num_mobilities(const msk_simbody *s);
+
+/* Body poses in ground for the model's coordinates q (ncoord; entries of a
+ * welded joint ignored): body_pos nbody x 3 (body origin), body_rot nbody x 9
+ * row-major rotation body -> ground (body 0 = ground), as msk_kinematics
+ * stores them in msk_data. */
+int msk_simbody_body_poses(msk_simbody *s, const double *q, double *body_pos,
+                           double *body_rot, msk_error *err);
+
+/* Forward dynamics: qddot (ncoord; 0 for welded coordinates) from q, qdot and
+ * generalised forces tau (ncoord, in the model's coordinate order: N m for
+ * rotations, N for translations; tau may be NULL for none), plus gravity. */
+int msk_simbody_accelerations(msk_simbody *s, const double *q,
+                              const double *qdot, const double *tau,
+                              double *qddot, msk_error *err);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -10,6 +10,8 @@
 #include <string.h>
 #include <time.h>
 
+#include "msk/progress.h"
+#include "msk/rng.h"
 #include "msk/kinematics.h"
 #include "msk/osim.h"
 #include "msk/path.h"
@@ -18,21 +20,6 @@
 #define NPOSE 1024
 #define TARGET_US 20.0
 
-static double now(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
-
-static double uniform(uint64_t *s, double lo, double hi)
-{
-    uint64_t z = (*s += 0x9e3779b97f4a7c15ULL);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-    z ^= z >> 31;
-    return lo + (hi - lo) * ((double)(z >> 11) * 0x1.0p-53);
-}
 
 int main(int argc, char **argv)
 {
@@ -45,26 +32,26 @@ int main(int argc, char **argv)
     msk_model *g = msk_osim_read(model_path, &err);
     if (!g) { fprintf(stderr, "bench_geometry: %s\n", err.message); return 1; }
 
-    uint64_t seed = 1;
+    uint64_t draws = 0;
     double *factors = malloc(sizeof *factors * 3 * (size_t)g->nbody);
-    for (int i = 0; i < 3 * g->nbody; i++) factors[i] = uniform(&seed, 0.8, 1.2);
+    for (int i = 0; i < 3 * g->nbody; i++) factors[i] = (0.8 + 0.4 * msk_rng_next(1, &draws));
     int nscale = 0;
-    double t0 = now();
+    double t0 = msk_seconds();
     msk_model *s = NULL;
-    while (now() - t0 < seconds / 4 || nscale < 10) {
+    while (msk_seconds() - t0 < seconds / 4 || nscale < 10) {
         msk_model_destroy(s);
         s = msk_scale(g, factors, 0.0, &err);
         nscale++;
     }
-    double scale_us = (now() - t0) / nscale * 1e6;
+    double scale_us = (msk_seconds() - t0) / nscale * 1e6;
 
     double *poses = malloc(sizeof *poses * NPOSE * (size_t)s->ncoord);
     for (int p = 0; p < NPOSE; p++)
-        for (int k = 0; k < s->ncoord; k++) poses[p * s->ncoord + k] = uniform(&seed, -0.5, 0.5);
+        for (int k = 0; k < s->ncoord; k++) poses[p * s->ncoord + k] = (msk_rng_next(1, &draws) - 0.5);
     msk_data *d = msk_data_create(s);
     double checksum = 0.0;
     long n = 0;
-    t0 = now();
+    t0 = msk_seconds();
     double elapsed;
     do {
         for (int p = 0; p < NPOSE; p++, n++) {
@@ -72,7 +59,7 @@ int main(int argc, char **argv)
             msk_geometry(s, d);
             checksum += d->length[p % s->nmuscle];
         }
-        elapsed = now() - t0;
+        elapsed = msk_seconds() - t0;
     } while (elapsed < seconds);
     double us = elapsed / (double)n * 1e6;
     printf("model: %s (%d muscles, %d moment arms)\n", model_path, s->nmuscle, s->nmuscle_coord);

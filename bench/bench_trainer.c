@@ -22,6 +22,8 @@
 #include <string.h>
 #include <time.h>
 
+#include "msk/progress.h"
+#include "msk/rng.h"
 #include "msk/dataset.h"
 #include "msk/mlp.h"
 #include "msk/weights.h"
@@ -30,21 +32,6 @@
 #define NPOINT 64
 #define EVAL_TARGET_US 20.0
 
-static double now(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
-
-static double uniform(uint64_t *s, double lo, double hi)
-{
-    uint64_t z = (*s += 0x9e3779b97f4a7c15ULL);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-    z ^= z >> 31;
-    return lo + (hi - lo) * ((double)(z >> 11) * 0x1.0p-53);
-}
 
 typedef struct epoch_clock {
     double first, last;  /* end of epoch 1, end of the last epoch */
@@ -57,7 +44,7 @@ static void on_epoch(void *ctx, int epoch, int epochs, double train_loss, double
     (void)train_loss;
     (void)val_loss;
     epoch_clock *c = ctx;
-    double t = now();
+    double t = msk_seconds();
     if (epoch == 1) c->first = t;
     c->last = t;
     c->epochs_seen = epoch;
@@ -92,9 +79,9 @@ static int bench_training(msk_dataset *ds, const char *muscle, int epochs, int n
     msk_weights_meta meta;
     memset(&meta, 0, sizeof meta);
     epoch_clock clk = {0, 0, 0};
-    double t0 = now();
+    double t0 = msk_seconds();
     msk_mlp *net = train_muscle(&d, &c, (uint32_t)mi, &meta, on_epoch, &clk, &err);
-    double total = now() - t0;
+    double total = msk_seconds() - t0;
     if (!net) { fprintf(stderr, "bench_trainer: %s\n", err.message); return 1; }
     double overall = (double)meta.ntrain * epochs / total;
     double steady = epochs > 1 ? (double)meta.ntrain * (epochs - 1) / (clk.last - clk.first) : overall;
@@ -125,7 +112,7 @@ static int bench_evaluator(msk_dataset *ds, double seconds)
     msk_mlp **nets = calloc((size_t)nm, sizeof *nets);
     double **pts = calloc((size_t)nm, sizeof *pts);
     if (!nets || !pts) return 1;
-    uint64_t seed = 7;
+    uint64_t draws = 0;
     int nparam_total = 0, ncoord_total = 0;
     for (int i = 0; i < nm; i++) {
         const msk_dataset_muscle *mu = msk_dataset_muscle_info(ds, i);
@@ -152,7 +139,7 @@ static int bench_evaluator(msk_dataset *ds, double seconds)
         double *theta = malloc(sizeof *theta * (size_t)np), *t = theta;
         int fan[6] = {n->nin, n->nin, h1, h1, h2, h2}, cnt[6] = {h1 * n->nin, h1, h2 * h1, h2, h2, 1};
         for (int part = 0; part < 6; part++)
-            for (int k = 0; k < cnt[part]; k++) *t++ = uniform(&seed, -1.0, 1.0) / sqrt((double)fan[part]);
+            for (int k = 0; k < cnt[part]; k++) *t++ = (2.0 * msk_rng_next(7, &draws) - 1.0) / sqrt((double)fan[part]);
         msk_mlp_set_params(n, theta);
         free(theta);
         nparam_total += np;
@@ -166,7 +153,7 @@ static int bench_evaluator(msk_dataset *ds, double seconds)
     volatile double sink = 0;
     for (int mode = 0; mode < 3; mode++) {
         long count = 0;
-        double acc = 0, t0 = now(), el;
+        double acc = 0, t0 = msk_seconds(), el;
         do {
             for (int p = 0; p < NPOINT; p++, count++)
                 for (int i = 0; i < nm; i++) {
@@ -175,7 +162,7 @@ static int bench_evaluator(msk_dataset *ds, double seconds)
                     else if (mode == 1) acc += msk_mlp_geometry(nets[i], x, R, dls, NULL, NULL) + R[0] + dls[0];
                     else acc += msk_mlp_geometry(nets[i], x, R, dls, dRq, dRs) + dRq[0] + dRs[0];
                 }
-            el = now() - t0;
+            el = msk_seconds() - t0;
         } while (el < seconds / 3);
         sink += acc;
         us[mode] = el / (double)count * 1e6;

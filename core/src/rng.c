@@ -54,3 +54,11 @@ void msk_rng_uniform(uint64_t seed, uint32_t stream, uint32_t i, uint32_t j,
         if (2 * block + 1 < n) out[2 * block + 1] = bits_to_unit(bits[2], bits[3]);
     }
 }
+
+double msk_rng_next(uint64_t seed, uint64_t *counter)
+{
+    uint64_t c = (*counter)++;
+    double u;
+    msk_rng_uniform(seed, 255, (uint32_t)(c >> 32), (uint32_t)c, 0, 1, &u);
+    return u;
+}

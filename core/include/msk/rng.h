@@ -20,6 +20,10 @@ void msk_philox4x32(const uint32_t counter[4], const uint32_t key[2], uint32_t o
 void msk_rng_uniform(uint64_t seed, uint32_t stream, uint32_t i, uint32_t j,
                      uint32_t k, int n, double *out);
 
+/* A sequential stream for benches and tests: the uniform double of draw
+ * *counter (then incremented) under seed. */
+double msk_rng_next(uint64_t seed, uint64_t *counter);
+
 #ifdef __cplusplus
 }
 #endif

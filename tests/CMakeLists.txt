@@ -107,3 +107,8 @@ if(MSK_FUZZ)
     target_link_options(${target} PRIVATE -fsanitize=fuzzer)
   endforeach()
 endif()
+
+# test_plot draws through the validator's plots; their OpenCV shim is C++, so
+# the test links with the C++ driver (CXX must be enabled in this directory).
+enable_language(CXX)
+target_link_libraries(test_plot PRIVATE validator_plot)

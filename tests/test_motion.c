@@ -155,10 +155,11 @@ static void check_common(const msk_motion *mo, const msk_model *m)
         found++;
         for (int r = 0; r < mo->nrow; r++) {
             double v = mo->values[(size_t)r * mo->ncol + c];
-            /* Every rotation of half a gait cycle is within +-pi/2 rad
-               (values left in degrees would not be). */
+            /* Every joint angle of a gait cycle is within +-pi rad (the
+               elbow reaches 2.0 in the sprint); values left in degrees
+               would not be. */
             if (is_rotational(m, k))
-                TEST_CHECK(fabs(v) < 1.6, "%s %s row %d: %g rad", mo->name,
+                TEST_CHECK(fabs(v) < TEST_PI, "%s %s row %d: %g rad", mo->name,
                            mo->columns[c], r, v);
         }
     }

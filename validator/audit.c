@@ -9,6 +9,7 @@
 
 #include "audit.h"
 #include "msk/kinematics.h"
+#include "msk/motion.h"
 #include "msk/path.h"
 #include "msk/plan.h"
 #include "msk/progress.h"
@@ -20,6 +21,8 @@ enum { STREAM_MODELS = 21, STREAM_POSES = 22, STREAM_CORNERS = 23 };
 #define NCORNER 8
 #define SWITCH_BAND (acos(-1.0) / 180.0) /* 1 degree */
 #define MIRROR_SAMPLES 2000
+/* Motions are played on the generic, 0.85, 1.15 and the first random models. */
+#define MOTION_MODELS 6
 
 /* ---- networks ----------------------------------------------------------- */
 static int expected_inputs(const msk_model *m, int i, char names[][MSK_WEIGHTS_NAME_MAX], int *source)
@@ -122,36 +125,55 @@ static void network_inputs(const audit_muscle *a, const double *f, const double 
 
 /* ---- errors ----------------------------------------------------------------- */
 typedef struct error_store {
-    int64_t nsample;
+    int64_t nsample;           /* random-pose samples, then motion samples */
+    int64_t motion_begin;      /* first motion sample                      */
+    int64_t motion_rows;       /* rows of all motions (per motion model)   */
     int nout;                  /* total outputs over muscles               */
     int *out_adr;              /* per audit muscle: first output           */
     float *err;                /* nout x nsample: network - reference (m)  */
     unsigned char *flag;       /* nmuscle x nsample: near a switch         */
 } error_store;
 
+/* Errors of every network at the pose in d->q of scaled model s. */
+static void evaluate_sample(const msk_model *s, const audit_result *r, error_store *es, msk_data *d,
+                            const double *f, int64_t sample)
+{
+    msk_geometry(s, d);
+    for (int i = 0; i < r->nmuscle; i++) {
+        const audit_muscle *a = &r->muscles[i];
+        if (!a->have_network) continue;
+        const msk_muscle *mu = &s->muscles[a->muscle];
+        double x[MSK_MLP_MAX_IN], R[MSK_MLP_MAX_IN];
+        network_inputs(a, f, d->q, x);
+        double l = msk_mlp_geometry(a->net, x, R, NULL, NULL, NULL);
+        float *e = es->err + (size_t)es->out_adr[i] * es->nsample + sample;
+        e[0] = (float)(l - d->length[a->muscle]);
+        for (int k = 0; k < mu->ncoord; k++)
+            e[(size_t)(k + 1) * es->nsample] = (float)(R[k] - d->moment_arm[mu->coord_adr + k]);
+        es->flag[(size_t)i * es->nsample + sample] = (unsigned char)near_switch(s, a->muscle, d->q);
+    }
+}
+
+/* Random poses of test model t, then (for the first models) the rows of
+ * every motion. */
 static void evaluate_model(const msk_model *g, const msk_plan *plan, const audit_config *c, audit_result *r,
-                           error_store *es, int t, msk_data *d, double *f)
+                           error_store *es, const msk_motion *const *motions, int t, msk_data *d, double *f)
 {
     test_factors(g, c, t, f);
     msk_model *s = msk_scale(g, f, 0.0, NULL);
     if (!s) return;
     for (int p = 0; p < c->poses_per_model; p++) {
-        int64_t sample = (int64_t)t * c->poses_per_model + p;
         test_pose(g, plan, c, t, p, d->q);
-        msk_geometry(s, d);
-        for (int i = 0; i < r->nmuscle; i++) {
-            audit_muscle *a = &r->muscles[i];
-            if (!a->have_network) continue;
-            const msk_muscle *mu = &s->muscles[a->muscle];
-            double x[MSK_MLP_MAX_IN], R[MSK_MLP_MAX_IN];
-            network_inputs(a, f, d->q, x);
-            double l = msk_mlp_geometry(a->net, x, R, NULL, NULL, NULL);
-            float *e = es->err + (size_t)es->out_adr[i] * es->nsample + sample;
-            e[0] = (float)(l - d->length[a->muscle]);
-            for (int k = 0; k < mu->ncoord; k++)
-                e[(size_t)(k + 1) * es->nsample] = (float)(R[k] - d->moment_arm[mu->coord_adr + k]);
-            es->flag[(size_t)i * es->nsample + sample] = (unsigned char)near_switch(s, a->muscle, d->q);
-        }
+        evaluate_sample(s, r, es, d, f, (int64_t)t * c->poses_per_model + p);
+    }
+    int slot = t < 3 ? t : t - NCORNER; /* generic, 0.85, 1.15, then random ones */
+    if ((t < 3 || t >= 3 + NCORNER) && slot < MOTION_MODELS) {
+        int64_t sample = (int64_t)r->nmodel * c->poses_per_model + (int64_t)slot * es->motion_rows;
+        for (int k = 0; k < c->nmotion; k++)
+            for (int row = 0; row < motions[k]->nrow; row++) {
+                msk_motion_pose(motions[k], g, motions[k]->time[row], d->q, NULL, NULL);
+                evaluate_sample(s, r, es, d, f, sample++);
+            }
     }
     msk_model_destroy(s);
 }
@@ -262,9 +284,14 @@ static void mirror_check(const msk_model *g, const msk_plan *plan, const audit_c
 }
 
 /* ---- the run ------------------------------------------------------------- */
-static int allocate_store(audit_result *r, const audit_config *c, error_store *es, const msk_model *g)
+static int allocate_store(audit_result *r, const audit_config *c, error_store *es, const msk_model *g,
+                          const msk_motion *const *motions)
 {
-    es->nsample = (int64_t)r->nmodel * c->poses_per_model;
+    es->motion_rows = 0;
+    for (int k = 0; k < c->nmotion; k++) es->motion_rows += motions[k]->nrow;
+    int motion_models = 3 + c->test_models < MOTION_MODELS ? 3 + c->test_models : MOTION_MODELS;
+    es->motion_begin = (int64_t)r->nmodel * c->poses_per_model;
+    es->nsample = es->motion_begin + motion_models * es->motion_rows;
     es->out_adr = malloc(sizeof *es->out_adr * (size_t)(r->nmuscle + 1));
     if (!es->out_adr) return MSK_FAIL;
     es->nout = 0;
@@ -288,6 +315,10 @@ static void summarise(const msk_model *g, const audit_config *c, audit_result *r
         statistics(e, flag, es->nsample, work, &a->length);
         int nc = g->muscles[a->muscle].ncoord;
         for (int k = 0; k < nc; k++) statistics(e + (size_t)(k + 1) * es->nsample, flag, es->nsample, work, &a->moment[k]);
+        int64_t m0 = es->motion_begin, nm = es->nsample - m0;
+        statistics(e + m0, flag + m0, nm, work, &a->length_motion);
+        for (int k = 0; k < nc; k++)
+            statistics(e + (size_t)(k + 1) * es->nsample + m0, flag + m0, nm, work, &a->moment_motion[k]);
         a->pass = a->length.rmse <= c->length_threshold;
         if (!a->pass)
             snprintf(a->reason, sizeof a->reason, "l_mt RMSE %.3f mm > %.3f mm", 1e3 * a->length.rmse,
@@ -315,10 +346,19 @@ int audit_run(const msk_model *g, const char *weights_dir, const audit_config *c
     }
     msk_plan plan;
     if (msk_plan_load(&plan, NULL, g, err)) return MSK_FAIL;
+    msk_motion *motions[8] = {0};
+    if (c->nmotion > 8) return msk_error_set(err, "at most 8 motions");
+    for (int k = 0; k < c->nmotion; k++)
+        if (!(motions[k] = msk_motion_read(c->motions[k], g, err))) {
+            for (int q = 0; q < k; q++) msk_motion_destroy(motions[q]);
+            msk_plan_free(&plan);
+            return MSK_FAIL;
+        }
     r->nmodel = 3 + NCORNER + c->test_models;
     error_store es = {0};
-    if (allocate_store(r, c, &es, g)) {
+    if (allocate_store(r, c, &es, g, (const msk_motion *const *)motions)) {
         msk_plan_free(&plan);
+        for (int k = 0; k < c->nmotion; k++) msk_motion_destroy(motions[k]);
         return msk_error_set(err, "out of memory");
     }
     msk_progress p;
@@ -330,7 +370,7 @@ int audit_run(const msk_model *g, const char *weights_dir, const audit_config *c
         double *f = malloc(sizeof *f * 3 * (size_t)g->nbody);
 #pragma omp for schedule(dynamic, 1)
         for (int t = 0; t < r->nmodel; t++) {
-            if (d && f) evaluate_model(g, &plan, c, r, &es, t, d, f);
+            if (d && f) evaluate_model(g, &plan, c, r, &es, (const msk_motion *const *)motions, t, d, f);
 #pragma omp critical(audit_progress)
             msk_progress_update(&p, ++done);
         }
@@ -339,7 +379,9 @@ int audit_run(const msk_model *g, const char *weights_dir, const audit_config *c
     }
     msk_progress_finish(&p, done);
     r->samples = es.nsample;
+    r->motion_samples = es.nsample - es.motion_begin;
     summarise(g, c, r, &es);
+    for (int k = 0; k < c->nmotion; k++) msk_motion_destroy(motions[k]);
     mirror_check(g, &plan, c, r);
     free(es.out_adr);
     free(es.err);

@@ -26,8 +26,10 @@ typedef struct audit_muscle {
     msk_mlp *net;
     msk_weights_meta meta;
     int *source;                   /* per input: factor (b*3+axis) or -1-k for coordinate k */
-    audit_stats length;
+    audit_stats length;            /* random poses and motion poses        */
     audit_stats moment[MSK_MLP_MAX_IN];
+    audit_stats length_motion;     /* along the motions only               */
+    audit_stats moment_motion[MSK_MLP_MAX_IN];
     double mirror_length, mirror_moment; /* max |net - twin net at mirrored inputs| */
     int twin;                      /* index into the audit list, -1 none  */
     int pass;
@@ -39,13 +41,16 @@ typedef struct audit_config {
     uint64_t seed;
     int poses_per_model;
     double length_threshold, moment_threshold; /* RMSE limits, metres     */
+    int nmotion;                   /* .mot files whose rows are test poses */
+    const char *const *motions;
 } audit_config;
 
 typedef struct audit_result {
     int nmuscle;
     audit_muscle *muscles;         /* model order                          */
     int nmodel;                    /* test models used                     */
-    int64_t samples;               /* poses x models                       */
+    int64_t samples;               /* per muscle: poses x models + motion rows x motion models */
+    int64_t motion_samples;        /* of which along the motions           */
     double seconds;
 } audit_result;
 

@@ -2,7 +2,8 @@
  *
  *   validator run --model M.osim --weights weights/NAME/ --out reports/NAME/
  *                 [--test-models 200] [--poses 60] [--seed S] [--threads N]
- *                 [--thresholds length=2,moment=3] [--allow-partial]
+ *                 [--thresholds length=2,moment=3] [--motions A.mot,B.mot|none]
+ *                 [--allow-partial]
  *
  * The static audit (audit.c) scores every network against the core geometry
  * on models and poses never used in training; passing networks are listed
@@ -26,14 +27,14 @@
 
 enum {
     OPT_MODEL, OPT_WEIGHTS, OPT_OUT, OPT_TEST_MODELS, OPT_POSES, OPT_SEED, OPT_THREADS, OPT_THRESHOLDS,
-    OPT_ALLOW_PARTIAL, /* flag */
+    OPT_MOTIONS, OPT_ALLOW_PARTIAL, /* flag */
     NOPT
 };
 #define BIT(o) MSK_CLI_BIT(o)
 
 static const char *const option_names[NOPT] = {
     "--model", "--weights", "--out", "--test-models", "--poses", "--seed", "--threads", "--thresholds",
-    "--allow-partial",
+    "--motions", "--allow-partial",
 };
 
 /* "length=2,moment=3" in millimetres (either part may be left out). */
@@ -54,9 +55,41 @@ static int parse_thresholds(const char *value, audit_config *c)
     return 0;
 }
 
+/* --motions A.mot,B.mot ("none" for none); default: both shared motions. */
+static int parse_motions(const char *value, audit_config *c)
+{
+    static char buf[8192];
+    static const char *list[8];
+    static char defaults[2][4096];
+    c->nmotion = 0;
+    c->motions = list;
+    if (!value) {
+        const char *shared = getenv("MSK_SHARED");
+        shared = shared && *shared ? shared : "../shared";
+        snprintf(defaults[0], sizeof defaults[0], "%s/motions/IK_average_walking_HGC_mtp.mot", shared);
+        snprintf(defaults[1], sizeof defaults[1], "%s/motions/IK_average_sprinting_HGC_mtp.mot", shared);
+        list[0] = defaults[0];
+        list[1] = defaults[1];
+        c->nmotion = 2;
+        return 0;
+    }
+    if (strcmp(value, "none") == 0) return 0;
+    if (strlen(value) >= sizeof buf) return -1;
+    strcpy(buf, value);
+    for (char *save = NULL, *p = strtok_r(buf, ",", &save); p; p = strtok_r(NULL, ",", &save)) {
+        if (c->nmotion == 8) return -1;
+        list[c->nmotion++] = p;
+    }
+    return 0;
+}
+
 static int parse_config(const char *const *opt, audit_config *c)
 {
-    *c = (audit_config){200, 2, 60, 2e-3, 3e-3};
+    *c = (audit_config){200, 2, 60, 2e-3, 3e-3, 0, NULL};
+    if (parse_motions(opt[OPT_MOTIONS], c)) {
+        fprintf(stderr, "validator: --motions: at most 8 comma-separated .mot files, or none\n");
+        return MSK_EXIT_USAGE;
+    }
     double v;
     if (opt[OPT_TEST_MODELS]) {
         if (msk_cli_count("validator", "--test-models", opt[OPT_TEST_MODELS], 0, 100000, &v)) return MSK_EXIT_USAGE;
@@ -129,9 +162,9 @@ static int run_run(const char *const *opt, msk_error *err)
 static const msk_cli_command commands[] = {
     {"run",
      "--model M.osim --weights weights/NAME/ --out reports/NAME/ [--test-models 200] [--poses 60] [--seed S] "
-     "[--threads N] [--thresholds length=2,moment=3] [--allow-partial]",
+     "[--threads N] [--thresholds length=2,moment=3] [--motions A.mot,B.mot|none] [--allow-partial]",
      BIT(OPT_MODEL) | BIT(OPT_WEIGHTS) | BIT(OPT_OUT) | BIT(OPT_TEST_MODELS) | BIT(OPT_POSES) | BIT(OPT_SEED) |
-         BIT(OPT_THREADS) | BIT(OPT_THRESHOLDS) | BIT(OPT_ALLOW_PARTIAL),
+         BIT(OPT_THREADS) | BIT(OPT_THRESHOLDS) | BIT(OPT_MOTIONS) | BIT(OPT_ALLOW_PARTIAL),
      BIT(OPT_MODEL) | BIT(OPT_WEIGHTS) | BIT(OPT_OUT), run_run},
 };
 

@@ -43,14 +43,17 @@ enum {
 
 /* Line plot, 1000 x 600 px. Series i is drawn in colour i of a fixed
  * colour-blind-safe palette (Okabe-Ito, 8 colours, then repeated), 2 px,
- * dashed when series[i].dashed. Both axes span the finite data, widened to
- * nice ticks. The legend box goes in the plot corner that hides no data, else
- * to the right of the plot. nseries may be 0. */
+ * dashed when series[i].dashed; a run of points that all fall on one pixel
+ * (e.g. a single finite point between NaNs) is a dot. The x axis spans the
+ * finite data, the y axis the data plus 3 % either side (not across 0), both
+ * widened to nice ticks. The legend box goes in the plot corner that hides no data, else to
+ * the right of the plot. nseries may be 0. */
 int msk_plot_lines(const char *png, const char *title, const char *xlabel, const char *ylabel,
                    int nseries, const msk_plot_series *series, msk_error *err);
 
 /* Width of msk_plot_bars' canvas for ncat categories of ngroup bars:
- * max(1000, 240 + ncat * max(18, 14 * ngroup)); its height is 600. */
+ * max(1000, 240 + ncat * max(18, 14 * ngroup)), at most 32767 (bars then get
+ * narrower); its height is 600. */
 int msk_plot_bars_width(int ncat, int ngroup);
 
 /* Bar chart: ncat categories along x, ngroup bars per category;
@@ -59,7 +62,8 @@ int msk_plot_bars_width(int ncat, int ngroup);
  * their bars, else vertically (bottom to top), shortened with ".." beyond
  * 180 px. nthreshold horizontal dashed lines at thresholds[t], labelled
  * threshold_labels[t] (may be NULL) in the legend, which sits in a row between
- * the title and the plot. The y axis always includes 0 and the thresholds.
+ * the title and the plot. The y axis always includes 0 and the thresholds,
+ * with 4 % headroom beyond the largest |value|.
  * categories and group_labels may be NULL (no names / no legend entries). */
 int msk_plot_bars(const char *png, const char *title, const char *ylabel, int ncat, const char *const *categories,
                   int ngroup, const char *const *group_labels, const double *values,
@@ -116,7 +120,8 @@ void msk_canvas_free(msk_canvas *c);
 void msk_canvas_clip(msk_canvas *c, int x0, int y0, int x1, int y1);
 
 /* Polyline through n points (|coordinates| beyond 1e6 are clamped);
- * thickness in px; dashed: 10 px dashes, 6 px gaps along the path. */
+ * thickness in px; dashed: 10 px dashes, 6 px gaps along the path. A single
+ * point is a dot of radius thickness + 1. */
 void msk_canvas_polyline(msk_canvas *c, int n, const double *x, const double *y, msk_rgb colour,
                          int thickness, int dashed);
 

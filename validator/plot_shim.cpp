@@ -126,8 +126,8 @@ void msk_canvas_polyline(msk_canvas *c, int n, const double *x, const double *y,
         const cv::Scalar col = bgr(colour);
         std::vector<cv::Point2d> p((size_t)n);
         for (int i = 0; i < n; i++) p[(size_t)i] = {clamp_coord(x[i]) - ox, clamp_coord(y[i]) - oy};
-        if (n == 1) { // a lone point: a dot of the line's width
-            cv::circle(roi, fixed(p[0].x, p[0].y), (int)std::lround(t * 0.5 * kScale) + 8, col, cv::FILLED,
+        if (n == 1) { // a lone point: a dot of radius thickness + 1
+            cv::circle(roi, fixed(p[0].x, p[0].y), (int)std::lround((t + 1) * kScale), col, cv::FILLED,
                        cv::LINE_AA, kShift);
             return;
         }

@@ -61,17 +61,27 @@ static void json_stats(FILE *f, const audit_stats *s)
     fputs("}}", f);
 }
 
-static void json_muscle_metrics(const report_context *c, FILE *f, const audit_muscle *a)
+static void json_length_and_moments(const report_context *c, FILE *f, const audit_muscle *a,
+                                    const audit_stats *length, const audit_stats *moment)
 {
     fputs("\"length\": ", f);
-    json_stats(f, &a->length);
+    json_stats(f, length);
     fputs(", \"moment_arms\": {", f);
     for (int k = 0; k < a->meta.ncoord; k++) {
         fputs(k ? ", " : "", f);
         msk_json_string(f, coord_name(c, a, k));
         fputs(": ", f);
-        json_stats(f, &a->moment[k]);
+        json_stats(f, &moment[k]);
     }
+    fputs("}", f);
+}
+
+/* All test samples, then the motion rows alone. */
+static void json_muscle_metrics(const report_context *c, FILE *f, const audit_muscle *a)
+{
+    json_length_and_moments(c, f, a, &a->length, a->moment);
+    fputs(", \"along_motions\": {", f);
+    json_length_and_moments(c, f, a, &a->length_motion, a->moment_motion);
     fputs("}", f);
 }
 
@@ -142,8 +152,9 @@ static int write_summary(const report_context *c, FILE *f)
     msk_json_string(f, c->model_path);
     fputs(", \"weights\": ", f);
     msk_json_string(f, c->weights_dir);
-    fprintf(f, ",\n  \"muscles\": %d, \"passed\": %d, \"test_models\": %d, \"samples_per_muscle\": %lld,\n", r->nmuscle,
-            passed, r->nmodel, (long long)r->samples);
+    fprintf(f, ",\n  \"muscles\": %d, \"passed\": %d, \"test_models\": %d, \"samples_per_muscle\": %lld, "
+               "\"motion_samples_per_muscle\": %lld,\n",
+            r->nmuscle, passed, r->nmodel, (long long)r->samples, (long long)r->motion_samples);
     fputs("  \"static_audit\": [", f);
     for (int i = 0; i < r->nmuscle; i++) {
         const audit_muscle *a = &r->muscles[i];

@@ -41,6 +41,8 @@ struct msk_simbody {
     std::vector<MobilizedBodyIndex> mobod; /* per model body (0: Ground)      */
     std::vector<int> qindex, uindex;    /* per model coordinate, -1: welded   */
     std::vector<double> tau;            /* per model coordinate, applied      */
+    std::vector<double> inertia;        /* per body: central inertia used     */
+    std::vector<int> adjusted;          /* per body: inertia made physical    */
     int nmobility = 0;
     State state;
 
@@ -147,11 +149,88 @@ Transform joint_transform(const msk_model *m, const msk_joint *jt, const double 
     return Transform(R, p);
 }
 
-SimTK::Body::Rigid rigid_body(const msk_body *b)
+/* Eigen-decomposition of a symmetric 3x3 matrix, A = V diag(w) V^T (cyclic
+ * Jacobi; row-major, V's columns are the eigenvectors). */
+void symmetric_eigen3(const double A[9], double w[3], double V[9])
+{
+    double a[3][3], v[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) a[i][j] = A[3 * i + j];
+    static const int pairs[3][2] = {{0, 1}, {0, 2}, {1, 2}};
+    for (int sweep = 0; sweep < 50; sweep++) {
+        double off = a[0][1] * a[0][1] + a[0][2] * a[0][2] + a[1][2] * a[1][2];
+        double diag = a[0][0] * a[0][0] + a[1][1] * a[1][1] + a[2][2] * a[2][2];
+        if (off <= 1e-36 * diag || off == 0.0) break;
+        for (const auto &pq : pairs) {
+            int p = pq[0], q = pq[1];
+            if (a[p][q] == 0.0) continue;
+            double theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
+            double t = (theta >= 0.0 ? 1.0 : -1.0) / (std::fabs(theta) + std::sqrt(theta * theta + 1.0));
+            double c = 1.0 / std::sqrt(t * t + 1.0), sn = t * c;
+            for (int k = 0; k < 3; k++) {
+                double akp = a[k][p], akq = a[k][q];
+                a[k][p] = c * akp - sn * akq;
+                a[k][q] = sn * akp + c * akq;
+            }
+            for (int k = 0; k < 3; k++) {
+                double apk = a[p][k], aqk = a[q][k];
+                a[p][k] = c * apk - sn * aqk;
+                a[q][k] = sn * apk + c * aqk;
+            }
+            for (int k = 0; k < 3; k++) {
+                double vkp = v[k][p], vkq = v[k][q];
+                v[k][p] = c * vkp - sn * vkq;
+                v[k][q] = sn * vkp + c * vkq;
+            }
+        }
+    }
+    for (int i = 0; i < 3; i++) {
+        w[i] = a[i][i];
+        for (int j = 0; j < 3; j++) V[3 * i + j] = v[i][j];
+    }
+}
+
+/* The central inertia Simbody gets (Ixx Iyy Izz Ixy Ixz Iyz). Debian's
+ * Simbody keeps its checks, in the library as well, and refuses an inertia
+ * whose principal moments violate the triangle inequality, which OpenSim's
+ * Release builds (checks compiled out) accept: Hamner's toes have 0.0001
+ * 0.0002 0.001. Such an inertia is replaced by the nearest physical one in the
+ * Frobenius norm: same principal axes, the largest moment lowered and the two
+ * others raised by a third of the excess each (trace kept), so that
+ * largest = sum of the others. Returns 1 when adjusted. Negative moments are
+ * left to Simbody's check. */
+int physical_inertia(const double in[6], double out[6])
+{
+    for (int e = 0; e < 6; e++) out[e] = in[e];
+    double A[9] = {in[0], in[3], in[4], in[3], in[1], in[5], in[4], in[5], in[2]};
+    double w[3], V[9];
+    symmetric_eigen3(A, w, V);
+    int big = 0;
+    for (int i = 1; i < 3; i++)
+        if (w[i] > w[big]) big = i;
+    double excess = w[big] - (w[0] + w[1] + w[2] - w[big]);
+    double tol = 1e-12 * (std::fabs(w[0]) + std::fabs(w[1]) + std::fabs(w[2]));
+    if (!(excess > tol) || w[0] < 0.0 || w[1] < 0.0 || w[2] < 0.0) return 0;
+    for (int i = 0; i < 3; i++) w[i] += i == big ? -excess / 3.0 : excess / 3.0;
+    double B[9];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            B[3 * i + j] = V[3 * i] * w[0] * V[3 * j] + V[3 * i + 1] * w[1] * V[3 * j + 1] +
+                           V[3 * i + 2] * w[2] * V[3 * j + 2];
+    out[0] = B[0];
+    out[1] = B[4];
+    out[2] = B[8];
+    out[3] = 0.5 * (B[1] + B[3]);
+    out[4] = 0.5 * (B[2] + B[6]);
+    out[5] = 0.5 * (B[5] + B[7]);
+    return 1;
+}
+
+/* A body with the given central inertia (Ixx Iyy Izz Ixy Ixz Iyz). */
+SimTK::Body::Rigid rigid_body(const msk_body *b, const double *I)
 {
     Vec3 com = vec(b->com);
-    SimTK::Inertia central(Vec3(b->inertia[0], b->inertia[1], b->inertia[2]),
-                           Vec3(b->inertia[3], b->inertia[4], b->inertia[5]));
+    SimTK::Inertia central(Vec3(I[0], I[1], I[2]), Vec3(I[3], I[4], I[5]));
     /* Simbody wants the inertia about the body origin, which lies at -com from
        the mass centre (parallel axes; the shift is even in its argument). */
     SimTK::Inertia about_origin = central.shiftFromMassCenter(-com, b->mass);
@@ -283,7 +362,7 @@ int add_joint(msk_simbody *s, const msk_joint *jt, bool weld, const double *q_we
     MobilizedBody &parent = s->matter.updMobilizedBody(s->mobod[jt->parent_body]);
     Transform X_PF = frame(jt->parent_rot, jt->parent_pos);
     Transform X_BM = frame(jt->child_rot, jt->child_pos);
-    SimTK::Body::Rigid body = rigid_body(&m->bodies[jt->child_body]);
+    SimTK::Body::Rigid body = rigid_body(&m->bodies[jt->child_body], &s->inertia[6 * jt->child_body]);
 
     if (weld || jt->ncoord == 0) {
         for (int c = 0; c < jt->ncoord; c++) mob_of_coord[jt->coord_adr + c] = -1;
@@ -335,6 +414,10 @@ int build(msk_simbody *s, int fix_pelvis, const double *q_fixed, msk_error *err)
     std::vector<double> q0((size_t)m->ncoord + 1);
     for (int k = 0; k < m->ncoord; k++) q0[k] = q_fixed ? q_fixed[k] : m->coords[k].default_value;
 
+    s->inertia.assign(6 * (size_t)m->nbody, 0.0);
+    s->adjusted.assign((size_t)m->nbody, 0);
+    for (int b = 1; b < m->nbody; b++)
+        s->adjusted[b] = physical_inertia(m->bodies[b].inertia, &s->inertia[6 * b]);
     s->mobod.assign((size_t)m->nbody, MobilizedBodyIndex());
     s->mobod[0] = SimTK::GroundIndex;
     std::vector<int> mob_of_coord((size_t)m->ncoord, -1);
@@ -437,6 +520,13 @@ extern "C" int msk_simbody_num_mobilities(const msk_simbody *s)
     return s ? s->nmobility : 0;
 }
 
+extern "C" int msk_simbody_body_inertia(const msk_simbody *s, int body, double inertia[6])
+{
+    if (!s || body < 0 || body >= s->m->nbody) return -1;
+    for (int e = 0; e < 6; e++) inertia[e] = s->inertia[6 * body + e];
+    return s->adjusted[body];
+}
+
 extern "C" int msk_simbody_body_poses(msk_simbody *s, const double *q, double *body_pos,
                                       double *body_rot, msk_error *err)
 {
@@ -447,9 +537,10 @@ extern "C" int msk_simbody_body_poses(msk_simbody *s, const double *q, double *b
         s->system.realize(s->state, Stage::Position);
         for (int b = 0; b < m->nbody; b++) {
             const Transform &X = s->matter.getMobilizedBody(s->mobod[b]).getBodyTransform(s->state);
+            const SimTK::Mat33 &R = X.R().asMat33();
             for (int i = 0; i < 3; i++) {
                 body_pos[3 * b + i] = X.p()[i];
-                for (int j = 0; j < 3; j++) body_rot[9 * b + 3 * i + j] = X.R()(i, j);
+                for (int j = 0; j < 3; j++) body_rot[9 * b + 3 * i + j] = R(i, j);
             }
         }
         return MSK_OK;

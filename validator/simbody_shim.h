@@ -19,7 +19,14 @@
  * mobility, so the generalised force of coordinate k is the mobility force of
  * that mobility: N m for rotational, N for translational coordinates.
  * Mass properties are the model's mass, mass centre and central inertia
- * (shifted to the body origin for Simbody); gravity is m->gravity. */
+ * (shifted to the body origin for Simbody), with one exception: Debian's
+ * Simbody 3.7 keeps its argument checks (in the library too) and refuses a
+ * central inertia whose principal moments violate the triangle inequality,
+ * which OpenSim's Release builds accept; Hamner_modified's toes have 0.0001
+ * 0.0002 0.001. Such an inertia is replaced by the nearest physical one
+ * (Frobenius norm: same principal axes and trace, largest moment = sum of the
+ * other two); msk_simbody_body_inertia tells which and what. Gravity is
+ * m->gravity. */
 #ifndef MSK_SIMBODY_SHIM_H
 #define MSK_SIMBODY_SHIM_H
 
@@ -44,6 +51,12 @@ void msk_simbody_destroy(msk_simbody *s);
 /* Number of mobilities (free coordinates) of the system: ncoord minus the
  * coordinates of welded joints. */
 int msk_simbody_num_mobilities(const msk_simbody *s);
+
+/* Central inertia (Ixx Iyy Izz Ixy Ixz Iyz, about the mass centre in the
+ * body frame) that the system uses for body `body`. Returns 1 when it differs
+ * from the model's (made physical, see above), 0 when it is the model's
+ * (bitwise), -1 for a bad index. */
+int msk_simbody_body_inertia(const msk_simbody *s, int body, double inertia[6]);
 
 /* Body poses in ground for the model's coordinates q (ncoord; entries of a
  * welded joint ignored): body_pos nbody x 3 (body origin), body_rot nbody x 9

@@ -79,9 +79,10 @@ double msk_motion_duration(const msk_motion *mo);
  * at time t by a C2 cubic spline through the rows (natural end conditions;
  * with 2 rows a straight line). It passes exactly through every row. t
  * outside [time[0], time[nrow-1]] clamps to the end value, with the
- * derivatives of the end polynomial at that end (so q, qdot and qddot stay
- * continuous at the ends; the second derivative there is 0). A column
- * outside [0, ncol) or a NaN t gives NaN. */
+ * derivatives of the end polynomial at that end (natural: the second
+ * derivative there is 0), so what is returned is continuous in t although
+ * the first derivative outside is not the rate of the clamped value. A
+ * column outside [0, ncol) or a NaN t gives NaN. */
 double msk_motion_eval(const msk_motion *mo, int c, double t, double *d1,
                        double *d2);
 

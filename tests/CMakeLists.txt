@@ -112,3 +112,7 @@ endif()
 # the test links with the C++ driver (CXX must be enabled in this directory).
 enable_language(CXX)
 target_link_libraries(test_plot PRIVATE validator_plot)
+
+# test_simbody compares the validator's Simbody system (validator_core, a C++
+# shim: linked with the C++ driver, CXX is enabled above) with the core.
+target_link_libraries(test_simbody PRIVATE validator_core)

@@ -4,8 +4,6 @@ add_library(validator_audit STATIC audit.c report.c)
 target_include_directories(validator_audit PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(validator_audit PUBLIC msk OpenMP::OpenMP_C)
 
-add_executable(validator main.c)
-target_link_libraries(validator PRIVATE validator_audit msk OpenMP::OpenMP_C)
 
 # validator_plot: the PNG plots (plot.h). Layout in C (plot.c), pixels through
 # a thin C++17 OpenCV shim (plot_shim.cpp).
@@ -15,3 +13,20 @@ add_library(validator_plot STATIC plot.c plot_shim.cpp)
 target_include_directories(validator_plot PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(validator_plot SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(validator_plot PUBLIC msk m PRIVATE opencv_core opencv_imgproc opencv_imgcodecs)
+
+add_executable(validator main.c figures.c)
+target_link_libraries(validator PRIVATE validator_audit validator_plot msk OpenMP::OpenMP_C)
+
+# validator_core: the model as a Simbody 3.7 multibody system (simbody_shim.h),
+# a thin extern "C" C++17 shim. Debian's Simbody was built without NDEBUG, so
+# the shim is compiled with -UNDEBUG: with NDEBUG its inline header code
+# disagrees with the library and crashes. Simbody's headers need C++14/17, not
+# C++20. The imported SimTK targets give the include directory (as SYSTEM).
+enable_language(CXX)
+find_package(Simbody REQUIRED CONFIG)
+add_library(validator_core STATIC simbody_shim.cpp)
+target_include_directories(validator_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_options(validator_core PRIVATE -UNDEBUG)
+set_target_properties(validator_core PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON
+                      CXX_EXTENSIONS OFF)
+target_link_libraries(validator_core PUBLIC msk PRIVATE SimTKsimbody SimTKmath SimTKcommon)

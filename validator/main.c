@@ -18,6 +18,7 @@
 #endif
 
 #include "audit.h"
+#include "figures.h"
 #include "msk/cli.h"
 #include "msk/dataset.h"
 #include "msk/osim.h"
@@ -137,11 +138,13 @@ static int run_run(const char *const *opt, msk_error *err)
     msk_model *m = msk_osim_read(opt[OPT_MODEL], err);
     if (!m) return MSK_EXIT_ERROR;
     audit_result r;
-    report_context rc = {m, opt[OPT_MODEL], "", opt[OPT_WEIGHTS], opt[OPT_OUT], &config, &r};
+    static figure_list figures;
+    report_context rc = {m, opt[OPT_MODEL], "", opt[OPT_WEIGHTS], opt[OPT_OUT], &config, &r, &figures};
     int status = msk_sha256_file(opt[OPT_MODEL], rc.model_sha256, err);
     if (!status) status = audit_run(m, opt[OPT_WEIGHTS], &config, &r, err);
     if (!status) status = report_vetted(&rc, err);
     if (!status) status = report_summary(&rc, err);
+    if (!status) status = figures_write(m, &r, &config, opt[OPT_OUT], &figures, err);
     if (!status) status = report_html(&rc, err);
     int all_pass = 1;
     if (!status) {

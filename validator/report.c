@@ -243,7 +243,18 @@ static int write_html(const report_context *c, FILE *f)
             passed, r->nmuscle, 1e3 * c->config->length_threshold, 1e3 * c->config->moment_threshold, r->nmodel,
             c->config->test_models, (unsigned long long)c->config->seed, c->config->poses_per_model,
             (long long)r->samples);
-    fputs("<div id=\"plots\"></div>\n<h2>Static audit per muscle</h2>\n<table><tr><th>muscle</th><th>pass</th>"
+    const figure_list *figs = c->figures;
+    for (int i = 0; figs && i < figs->n; i++) {
+        fputs(i ? "" : "<h2>Plots</h2>\n", f);
+        fputs("<figure><img src=\"", f);
+        html_escape(f, figs->items[i].file);
+        fputs("\" alt=\"", f);
+        html_escape(f, figs->items[i].file);
+        fputs("\"><figcaption>", f);
+        html_escape(f, figs->items[i].caption);
+        fputs("</figcaption></figure>\n", f);
+    }
+    fputs("<h2>Static audit per muscle</h2>\n<table><tr><th>muscle</th><th>pass</th>"
           "<th>l_mt RMSE (mm)</th><th>l_mt max (mm)</th><th>l_mt p99 (mm)</th><th>coordinate</th><th>R RMSE (mm)</th>"
           "<th>R max (mm)</th><th>R p99 (mm)</th><th>R share &lt; 1 mm</th><th>near switch: n, l_mt RMSE (mm)</th>"
           "<th>mirror max (mm)</th><th>reason</th></tr>\n", f);

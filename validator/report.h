@@ -5,6 +5,7 @@
 #define VALIDATOR_REPORT_H
 
 #include "audit.h"
+#include "figures.h"
 #include "msk/model.h"
 
 typedef struct report_context {
@@ -15,6 +16,7 @@ typedef struct report_context {
     const char *out_dir;
     const audit_config *config;
     const audit_result *audit;
+    const figure_list *figures;    /* plots to show, may be NULL          */
 } report_context;
 
 int report_vetted(const report_context *c, msk_error *err);

@@ -196,9 +196,9 @@ void symmetric_eigen3(const double A[9], double w[3], double V[9])
  * Release builds (checks compiled out) accept: Hamner's toes have 0.0001
  * 0.0002 0.001. Such an inertia is replaced by the nearest physical one in the
  * Frobenius norm: same principal axes, the largest moment lowered and the two
- * others raised by a third of the excess each (trace kept), so that
- * largest = sum of the others. Returns 1 when adjusted. Negative moments are
- * left to Simbody's check. */
+ * others raised by a third of the excess each, so that largest = sum of the
+ * others (the projection onto that plane of the principal moments). Returns 1
+ * when adjusted. Negative moments are left to Simbody's check. */
 int physical_inertia(const double in[6], double out[6])
 {
     for (int e = 0; e < 6; e++) out[e] = in[e];

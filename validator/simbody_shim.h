@@ -24,9 +24,10 @@
  * central inertia whose principal moments violate the triangle inequality,
  * which OpenSim's Release builds accept; Hamner_modified's toes have 0.0001
  * 0.0002 0.001. Such an inertia is replaced by the nearest physical one
- * (Frobenius norm: same principal axes and trace, largest moment = sum of the
- * other two); msk_simbody_body_inertia tells which and what. Gravity is
- * m->gravity. */
+ * (Frobenius norm: same principal axes, each principal moment moved by a third
+ * of the excess so that the largest = the sum of the other two; the toes get
+ * 0.000333 0.000433 0.000767); msk_simbody_body_inertia tells which and what.
+ * Gravity is m->gravity. */
 #ifndef MSK_SIMBODY_SHIM_H
 #define MSK_SIMBODY_SHIM_H
 

@@ -188,8 +188,8 @@ static double energy_drift(const msk_model *m, msk_simbody *s, msk_data *d,
 {
     int n = m->ncoord;
     msk_error err;
-    double *q = malloc(sizeof *q * 6 * (size_t)n);
-    double *u = q + n, *tq = q + 2 * n, *tu = q + 3 * n, *k1 = q + 4 * n, *acc = q + 5 * n;
+    double *q = malloc(sizeof *q * 5 * (size_t)n);
+    double *u = q + n, *tq = q + 2 * n, *tu = q + 3 * n, *acc = q + 4 * n;
     double *dq = calloc(4 * (size_t)n, sizeof *dq), *du = calloc(4 * (size_t)n, sizeof *du);
     memcpy(q, d->q, sizeof *q * (size_t)n);
     memcpy(u, d->qdot, sizeof *u * (size_t)n);
@@ -224,7 +224,6 @@ static double energy_drift(const msk_model *m, msk_simbody *s, msk_data *d,
         core_dynamics_eval(m, d, free_coord, inertia, cd);
         worst = fmax(worst, fabs(cd->kinetic + cd->potential - e0) / scale);
     }
-    (void)k1;
     free(q);
     free(dq);
     free(du);

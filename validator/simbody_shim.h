@@ -12,9 +12,15 @@
  *    PinJoint: axis 1 = z, LinearFunction(1, 0), scale 1, all other axes
  *    constant 0) is a MobilizedBody::Pin;
  *  - every other joint is a MobilizedBody::FunctionBased with the joint's
- *    coordinates as its q's (joint order), its six transform axes and
- *    SimTK::Function objects that call msk_function_eval2 (value, first and
- *    second derivative, multiplier scale included).
+ *    coordinates as its q's, its six transform axes and SimTK::Function
+ *    objects that call msk_function_eval2 (value, first and second
+ *    derivative, multiplier scale included). The q's are in the joint's
+ *    coordinate order unless Simbody 3.7's velocity-product terms (its Hdot
+ *    assumes rotation 1 is driven by q0, ...; see hdot_exact in the .cpp) need
+ *    another order, which is then searched for (a joint with none is
+ *    refused); Hamner_modified keeps the joint order everywhere. Axes that
+ *    carry no motion (no coordinate, constant 0) and are parallel to another
+ *    are replaced by independent ones, as Simbody requires.
  * For all of these qdot = u and each model coordinate k is exactly one
  * mobility, so the generalised force of coordinate k is the mobility force of
  * that mobility: N m for rotational, N for translational coordinates.
@@ -38,6 +44,8 @@
 extern "C" {
 #endif
 
+/* One system with one Simbody State: not for two threads at once (create one
+ * per thread; the model is copied, so they share nothing). */
 typedef struct msk_simbody msk_simbody;
 
 /* Multibody system equivalent to the model (which is copied: the caller may

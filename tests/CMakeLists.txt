@@ -116,3 +116,10 @@ target_link_libraries(test_plot PRIVATE validator_plot)
 # test_simbody compares the validator's Simbody system (validator_core, a C++
 # shim: linked with the C++ driver, CXX is enabled above) with the core.
 target_link_libraries(test_simbody PRIVATE validator_core)
+
+# test_dynamics integrates muscle-tendon dynamics through the validator's
+# dynamic audit (validator_audit: CVODES, and C++ through its plots); networks,
+# when a training has written them, come from weights/Hamner_modified.
+target_link_libraries(test_dynamics PRIVATE validator_audit)
+target_compile_definitions(test_dynamics PRIVATE
+                           MSK_WEIGHTS_DEFAULT="${CMAKE_SOURCE_DIR}/weights/Hamner_modified")

@@ -30,3 +30,13 @@ target_compile_options(validator_core PRIVATE -UNDEBUG)
 set_target_properties(validator_core PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON
                       CXX_EXTENSIONS OFF)
 target_link_libraries(validator_core PUBLIC msk PRIVATE SimTKsimbody SimTKmath SimTKcommon)
+
+# validator_audit also holds the dynamic audit (dynamics.c, issue 5): De Groote
+# 2016 muscle-tendon dynamics along the motions, integrated with CVODES
+# (SUNDIALS 6: BDF, banded direct linear solver), and its plots through
+# validator_plot (so users of validator_audit link with the C++ driver).
+find_package(SUNDIALS 6 REQUIRED CONFIG)
+target_sources(validator_audit PRIVATE dynamics.c)
+target_link_libraries(validator_audit PUBLIC validator_plot
+                      PRIVATE SUNDIALS::cvodes_shared SUNDIALS::nvecserial_shared
+                              SUNDIALS::sunmatrixband_shared SUNDIALS::sunlinsolband_shared)

@@ -28,8 +28,8 @@ for input in "$ref"/*.inputs.tsv; do
         END { printf "%s\t%.4f\t", m, 1000 * sqrt(s[1] / rows)
               for (i = 2; i <= n; i++) printf "%s%.4f", (i > 2 ? "," : ""), 1000 * sqrt(s[i] / rows)
               printf "\n"
-              printf "L\t%.6f\n", 1000 * sqrt(s[1] / rows) > "/dev/fd/3"
-              for (i = 2; i <= n; i++) printf "R\t%.6f\n", 1000 * sqrt(s[i] / rows) > "/dev/fd/3" }' 3>>"$tmp/all.txt"
+              printf "L\t%.6f\n", 1000 * sqrt(s[1] / rows) >> "/dev/fd/3"
+              for (i = 2; i <= n; i++) printf "R\t%.6f\n", 1000 * sqrt(s[i] / rows) >> "/dev/fd/3" }' 3>>"$tmp/all.txt"
 done
 summary() { # kind label published_median published_max
     sort -g <(awk -F'\t' -v k="$1" '$1 == k { print $2 }' "$tmp/all.txt") >"$tmp/$1.sorted"

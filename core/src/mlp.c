@@ -20,22 +20,34 @@ static inline double exp_nonnegative(double x)
                  ln2_lo = 1.90821492927058770002e-10;
     double kf = (double)(int64_t)(x * log2e + 0.5);
     double r = (x - kf * ln2_hi) - kf * ln2_lo;
-    static const double taylor[14] = {1.0 / 6227020800.0, 1.0 / 479001600.0, 1.0 / 39916800.0,
-                                      1.0 / 3628800.0, 1.0 / 362880.0, 1.0 / 40320.0, 1.0 / 5040.0,
-                                      1.0 / 720.0, 1.0 / 120.0, 1.0 / 24.0, 1.0 / 6.0, 0.5, 1.0, 1.0};
-    double p = taylor[0];
-    for (int i = 1; i < 14; i++) p = p * r + taylor[i];
+    /* Horner written out: a loop here would keep the caller from vectorising. */
+    double p = 1.0 / 6227020800.0;
+    p = p * r + 1.0 / 479001600.0;
+    p = p * r + 1.0 / 39916800.0;
+    p = p * r + 1.0 / 3628800.0;
+    p = p * r + 1.0 / 362880.0;
+    p = p * r + 1.0 / 40320.0;
+    p = p * r + 1.0 / 5040.0;
+    p = p * r + 1.0 / 720.0;
+    p = p * r + 1.0 / 120.0;
+    p = p * r + 1.0 / 24.0;
+    p = p * r + 1.0 / 6.0;
+    p = p * r + 0.5;
+    p = p * r + 1.0;
+    p = p * r + 1.0;
     int64_t bits = ((int64_t)kf + 1023) << 52;
     double scale;
     memcpy(&scale, &bits, sizeof scale);
     return p * scale;
 }
 
-/* tanh to 2.2e-16 absolute; beyond |x| = 20 it is 1 in double anyway. */
+/* tanh to ~2e-15 absolute; beyond |x| = 20 it is 1 in double anyway. The
+ * clamp 2 min(|x|, 20) is written as arithmetic: a comparison would stay a
+ * branch (fmin needs finite-math) and keep the loops scalar. */
 static inline double tanh_vector(double x)
 {
     double ax = fabs(x);
-    double e = exp_nonnegative(2.0 * (ax < 20.0 ? ax : 20.0));
+    double e = exp_nonnegative(ax + 20.0 - fabs(ax - 20.0));
     return copysign(1.0 - 2.0 / (e + 1.0), x);
 }
 
@@ -215,30 +227,51 @@ typedef struct forward_state {
     double h2[MSK_MLP_MAX_HIDDEN], d2[MSK_MLP_MAX_HIDDEN];
 } forward_state;
 
+/* A whole vector of LANES doubles (GCC vector extension: the compiler
+ * lowers it to AVX-512, AVX2 or SSE2 registers). */
+typedef double lane_vector __attribute__((vector_size(LANES * sizeof(double))));
+
+static inline lane_vector load_lanes(const double *p)
+{
+    lane_vector v;
+    memcpy(&v, p, sizeof v);
+    return v;
+}
+
 /* out[0..len) += sum_i x[i] * P[i * len + (0..len)], len a multiple of
- * LANES: blocks of 16 (then 8) outputs stay in registers across i. */
+ * LANES: two blocks of outputs stay in registers across i. */
 static inline void gemv_columns(double *restrict out, const double *restrict P, const double *restrict x,
                                 int n, int len)
 {
     int j = 0;
     for (; j + 2 * LANES <= len; j += 2 * LANES) {
-        double acc[2 * LANES];
-        for (int l = 0; l < 2 * LANES; l++) acc[l] = out[j + l];
+        lane_vector a0 = load_lanes(out + j), a1 = load_lanes(out + j + LANES);
         for (int i = 0; i < n; i++) {
             const double *w = P + (size_t)i * len + j;
-            for (int l = 0; l < 2 * LANES; l++) acc[l] += x[i] * w[l];
+            a0 += x[i] * load_lanes(w);
+            a1 += x[i] * load_lanes(w + LANES);
         }
-        for (int l = 0; l < 2 * LANES; l++) out[j + l] = acc[l];
+        memcpy(out + j, &a0, sizeof a0);
+        memcpy(out + j + LANES, &a1, sizeof a1);
     }
     for (; j < len; j += LANES) {
-        double acc[LANES];
-        for (int l = 0; l < LANES; l++) acc[l] = out[j + l];
-        for (int i = 0; i < n; i++) {
-            const double *w = P + (size_t)i * len + j;
-            for (int l = 0; l < LANES; l++) acc[l] += x[i] * w[l];
-        }
-        for (int l = 0; l < LANES; l++) out[j + l] = acc[l];
+        lane_vector a0 = load_lanes(out + j);
+        for (int i = 0; i < n; i++) a0 += x[i] * load_lanes(P + (size_t)i * len + j);
+        memcpy(out + j, &a0, sizeof a0);
     }
+}
+
+/* h = tanh(a), d = 1 - h^2 over len entries (a multiple of LANES). */
+static void activate(double *restrict h, double *restrict d, int len)
+{
+    double hb[MSK_MLP_MAX_HIDDEN], db[MSK_MLP_MAX_HIDDEN];
+#pragma omp simd
+    for (int j = 0; j < len; j++) {
+        hb[j] = tanh_vector(h[j]);
+        db[j] = 1.0 - hb[j] * hb[j];
+    }
+    memcpy(h, hb, sizeof(double) * (size_t)len);
+    memcpy(d, db, sizeof(double) * (size_t)len);
 }
 
 static double forward(const msk_mlp *n, const double *x, forward_state *f)
@@ -248,18 +281,12 @@ static double forward(const msk_mlp *n, const double *x, forward_state *f)
     for (int i = 0; i < n->nin; i++) f->z[i] = (x[i] - n->in_mean[i]) / n->in_scale[i];
     memcpy(f->h1, v.b1, sizeof(double) * (size_t)h1p);
     gemv_columns(f->h1, v.p1, f->z, n->nin, h1p);
-    for (int j = 0; j < h1p; j++) {
-        f->h1[j] = tanh_vector(f->h1[j]);
-        f->d1[j] = 1.0 - f->h1[j] * f->h1[j];
-    }
+    activate(f->h1, f->d1, h1p);
     memcpy(f->h2, v.b2, sizeof(double) * (size_t)h2p);
     gemv_columns(f->h2, v.p2, f->h1, n->nh1, h2p);
+    activate(f->h2, f->d2, h2p);
     double y = n->b3;
-    for (int j = 0; j < h2p; j++) {
-        f->h2[j] = tanh_vector(f->h2[j]);
-        f->d2[j] = 1.0 - f->h2[j] * f->h2[j];
-        y += v.w3[j] * f->h2[j];
-    }
+    for (int j = 0; j < h2p; j++) y += v.w3[j] * f->h2[j];
     return y;
 }
 

@@ -18,6 +18,7 @@
 #endif
 
 #include "audit.h"
+#include "dynamics.h"
 #include "figures.h"
 #include "msk/cli.h"
 #include "msk/dataset.h"
@@ -28,14 +29,14 @@
 
 enum {
     OPT_MODEL, OPT_WEIGHTS, OPT_OUT, OPT_TEST_MODELS, OPT_POSES, OPT_SEED, OPT_THREADS, OPT_THRESHOLDS,
-    OPT_MOTIONS, OPT_ALLOW_PARTIAL, /* flag */
+    OPT_MOTIONS, OPT_MUSCLE_PARAMETERS, OPT_ALLOW_PARTIAL, /* flag */
     NOPT
 };
 #define BIT(o) MSK_CLI_BIT(o)
 
 static const char *const option_names[NOPT] = {
     "--model", "--weights", "--out", "--test-models", "--poses", "--seed", "--threads", "--thresholds",
-    "--motions", "--allow-partial",
+    "--motions", "--muscle-parameters", "--allow-partial",
 };
 
 /* "length=2,moment=3" in millimetres (either part may be left out). */
@@ -117,6 +118,46 @@ static int parse_config(const char *const *opt, audit_config *c)
     return 0;
 }
 
+/* The kinematically driven dynamic audit (needs walking and sprint motions):
+ * dynamics.json, its plots, and a paragraph for the report. */
+static int dynamic_audit(const msk_model *m, const char *const *opt, const audit_config *config, figure_list *figures,
+                         char *html, size_t size, msk_error *err)
+{
+    html[0] = '\0';
+    if (config->nmotion < 2) return MSK_OK;
+    char params[4096];
+    const char *shared = getenv("MSK_SHARED");
+    snprintf(params, sizeof params, "%s/reference/muscle_parameters.tsv", shared && *shared ? shared : "../shared");
+    dynamics_result d;
+    if (dynamics_kinematic(m, opt[OPT_WEIGHTS], config->motions, opt[OPT_MUSCLE_PARAMETERS] ? opt[OPT_MUSCLE_PARAMETERS] : params,
+                           config->seed, &d, err))
+        return MSK_FAIL;
+    char path[4200];
+    snprintf(path, sizeof path, "%s/dynamics.json", opt[OPT_OUT]);
+    FILE *f = fopen(path, "w");
+    int status = f && dynamics_write_json(&d, f) == 0 ? MSK_OK : msk_error_set(err, "%s: cannot write", path);
+    if (f && fclose(f) != 0) status = msk_error_set(err, "%s: cannot write", path);
+    if (!status) status = dynamics_plots(&d, opt[OPT_OUT], figures, err);
+    double worst = 0, worst_moment = 0;
+    int worst_muscle = -1, worst_coord = -1;
+    for (int c = 0; c < d.nmodel * d.nmotion; c++) {
+        const dynamics_case *dc = &d.cases[c];
+        for (int i = 0; i < d.ncompared; i++)
+            if (dc->force_rel[i].rms > worst) { worst = dc->force_rel[i].rms; worst_muscle = d.compared[i]; }
+        for (int k = 0; k < d.ncoord; k++)
+            if (dc->moment[k].rms > worst_moment) { worst_moment = dc->moment[k].rms; worst_coord = d.coords[k]; }
+    }
+    snprintf(html, size,
+             "<h2>Dynamic audit (kinematically driven)</h2>\n<p>De Groote 2016 muscle-tendon dynamics of %d muscles "
+             "integrated with CVODES (BDF) along both motions for %d models, once with the core geometry and once with "
+             "the networks (%.1f s). Largest RMS difference of tendon force: %.2f%% of F_iso' (%s); of joint moment: "
+             "%.2f N m (%s). Details in <code>dynamics.json</code> and the plots below.</p>\n",
+             d.ncompared, d.nmodel, d.seconds, 100 * worst, worst_muscle >= 0 ? MSK_NAME(m, m->muscles[worst_muscle].name) : "-",
+             worst_moment, worst_coord >= 0 ? MSK_NAME(m, m->coords[worst_coord].name) : "-");
+    dynamics_free(&d);
+    return status;
+}
+
 static void print_outcome(const report_context *rc)
 {
     const audit_result *r = rc->audit;
@@ -139,12 +180,14 @@ static int run_run(const char *const *opt, msk_error *err)
     if (!m) return MSK_EXIT_ERROR;
     audit_result r;
     static figure_list figures;
-    report_context rc = {m, opt[OPT_MODEL], "", opt[OPT_WEIGHTS], opt[OPT_OUT], &config, &r, &figures};
+    static char dynamics_html[4096];
+    report_context rc = {m, opt[OPT_MODEL], "", opt[OPT_WEIGHTS], opt[OPT_OUT], &config, &r, &figures, dynamics_html};
     int status = msk_sha256_file(opt[OPT_MODEL], rc.model_sha256, err);
     if (!status) status = audit_run(m, opt[OPT_WEIGHTS], &config, &r, err);
     if (!status) status = report_vetted(&rc, err);
     if (!status) status = report_summary(&rc, err);
     if (!status) status = figures_write(m, &r, &config, opt[OPT_OUT], &figures, err);
+    if (!status) status = dynamic_audit(m, opt, &config, &figures, dynamics_html, sizeof dynamics_html, err);
     if (!status) status = report_html(&rc, err);
     int all_pass = 1;
     if (!status) {
@@ -165,9 +208,11 @@ static int run_run(const char *const *opt, msk_error *err)
 static const msk_cli_command commands[] = {
     {"run",
      "--model M.osim --weights weights/NAME/ --out reports/NAME/ [--test-models 200] [--poses 60] [--seed S] "
-     "[--threads N] [--thresholds length=2,moment=3] [--motions A.mot,B.mot|none] [--allow-partial]",
+     "[--threads N] [--thresholds length=2,moment=3] [--motions WALK.mot,SPRINT.mot|none] "
+     "[--muscle-parameters F.tsv] [--allow-partial]",
      BIT(OPT_MODEL) | BIT(OPT_WEIGHTS) | BIT(OPT_OUT) | BIT(OPT_TEST_MODELS) | BIT(OPT_POSES) | BIT(OPT_SEED) |
-         BIT(OPT_THREADS) | BIT(OPT_THRESHOLDS) | BIT(OPT_MOTIONS) | BIT(OPT_ALLOW_PARTIAL),
+         BIT(OPT_THREADS) | BIT(OPT_THRESHOLDS) | BIT(OPT_MOTIONS) | BIT(OPT_MUSCLE_PARAMETERS) |
+         BIT(OPT_ALLOW_PARTIAL),
      BIT(OPT_MODEL) | BIT(OPT_WEIGHTS) | BIT(OPT_OUT), run_run},
 };
 

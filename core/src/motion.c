@@ -4,6 +4,7 @@
  * The whole file is read into one buffer and split in place (white space
  * overwritten with NULs), so a NUL byte in the input is refused: it would
  * silently cut a value. Nothing is printed; every failure is one message. */
+#include "msk/io.h"
 #include "msk/motion.h"
 
 #include <errno.h>
@@ -527,40 +528,6 @@ msk_motion *msk_motion_read_memory(const char *buffer, size_t size,
     return p.mo;
 }
 
-/* Whole file into memory; works for pipes too. */
-static char *read_whole(const char *path, size_t *size, msk_error *err)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f) {
-        msk_error_set(err, "%s: cannot open: %s", path, strerror(errno));
-        return NULL;
-    }
-    size_t cap = 1 << 16, n = 0;
-    char *buf = malloc(cap);
-    while (buf) {
-        n += fread(buf + n, 1, cap - n, f);
-        if (n < cap)
-            break;
-        char *nbuf = cap <= SIZE_MAX / 2 ? realloc(buf, cap * 2) : NULL;
-        if (!nbuf) {
-            free(buf);
-            buf = NULL;
-            break;
-        }
-        buf = nbuf;
-        cap *= 2;
-    }
-    if (!buf) {
-        msk_error_set(err, "%s: out of memory", path);
-    } else if (ferror(f)) {
-        msk_error_set(err, "%s: read error: %s", path, strerror(errno));
-        free(buf);
-        buf = NULL;
-    }
-    fclose(f);
-    *size = n;
-    return buf;
-}
 
 msk_motion *msk_motion_read(const char *path, const msk_model *m,
                             msk_error *err)
@@ -570,7 +537,7 @@ msk_motion *msk_motion_read(const char *path, const msk_model *m,
         return NULL;
     }
     size_t size = 0;
-    char *buf = read_whole(path, &size, err);
+    char *buf = msk_read_file(path, &size, err);
     if (!buf)
         return NULL;
     msk_motion *mo = msk_motion_read_memory(buf, size, path, m, err);

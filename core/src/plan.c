@@ -12,6 +12,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "msk/io.h"
 #include "msk/tsv.h"
 #include "msk/plan.h"
 
@@ -193,25 +194,13 @@ static int parse_text(plan_reader *r, msk_plan *p, char *text, msk_error *err)
 
 static char *read_text(const char *path, msk_error *err)
 {
-    FILE *f = fopen(path, "rb");
-    if (!f) { msk_error_set(err, "%s: cannot open", path); return NULL; }
-    char *buf = NULL;
-    size_t size = 0, cap = 0, n;
-    char chunk[4096];
-    while ((n = fread(chunk, 1, sizeof chunk, f)) > 0) {
-        if (size + n + 1 > cap || !buf) {
-            cap = 2 * (size + n + 1);
-            char *nb = realloc(buf, cap);
-            if (!nb || cap > (1u << 24)) { free(nb ? nb : buf); fclose(f); msk_error_set(err, "%s: too large", path); return NULL; }
-            buf = nb;
-        }
-        memcpy(buf + size, chunk, n);
-        size += n;
+    size_t size;
+    char *buf = msk_read_file(path, &size, err);
+    if (buf && strlen(buf) != size) {
+        free(buf);
+        msk_error_set(err, "%s: NUL byte in text", path);
+        return NULL;
     }
-    fclose(f);
-    if (!buf && !(buf = malloc(1))) { msk_error_set(err, "out of memory"); return NULL; }
-    buf[size] = '\0';
-    if (strlen(buf) != size) { free(buf); msk_error_set(err, "%s: NUL byte in text", path); return NULL; }
     return buf;
 }
 

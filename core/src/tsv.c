@@ -3,6 +3,7 @@
  * The whole file is read into one buffer; tabs and line ends are overwritten
  * with NULs so every cell is a C string inside msk_tsv.text. Because of that a
  * NUL byte in the input would silently cut a cell, so it is refused. */
+#include "msk/io.h"
 #include "msk/tsv.h"
 
 #include <errno.h>
@@ -262,41 +263,6 @@ msk_tsv *msk_tsv_read_memory(const char *buffer, size_t size, const char *name,
     return t;
 }
 
-/* Whole file into memory; works for pipes too, since it does not rely on the
- * file's size. */
-static char *read_whole(const char *path, size_t *size, msk_error *err)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f) {
-        msk_error_set(err, "%s: cannot open: %s", path, strerror(errno));
-        return NULL;
-    }
-    size_t cap = 1 << 16, n = 0;
-    char *buf = malloc(cap);
-    while (buf) {
-        n += fread(buf + n, 1, cap - n, f);
-        if (n < cap)
-            break;
-        char *nbuf = cap <= SIZE_MAX / 2 ? realloc(buf, cap * 2) : NULL;
-        if (!nbuf) {
-            free(buf);
-            buf = NULL;
-            break;
-        }
-        buf = nbuf;
-        cap *= 2;
-    }
-    if (!buf) {
-        msk_error_set(err, "%s: out of memory", path);
-    } else if (ferror(f)) {
-        msk_error_set(err, "%s: read error: %s", path, strerror(errno));
-        free(buf);
-        buf = NULL;
-    }
-    fclose(f);
-    *size = n;
-    return buf;
-}
 
 msk_tsv *msk_tsv_read(const char *path, msk_error *err)
 {
@@ -305,7 +271,7 @@ msk_tsv *msk_tsv_read(const char *path, msk_error *err)
         return NULL;
     }
     size_t size = 0;
-    char *buf = read_whole(path, &size, err);
+    char *buf = msk_read_file(path, &size, err);
     if (!buf)
         return NULL;
     msk_tsv *t = msk_tsv_read_memory(buf, size, path, err);

@@ -1,0 +1,20 @@
+/* msk/io.h - reading a whole file, shared by the text readers. */
+#ifndef MSK_IO_H
+#define MSK_IO_H
+
+#include <stddef.h>
+#include "msk/error.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* The file's bytes plus a terminating NUL (not counted in *size); works for
+ * pipes too, since it does not rely on the file's size. NULL with err set
+ * ("path: cannot open: ...", read error, out of memory). Caller frees. */
+char *msk_read_file(const char *path, size_t *size, msk_error *err);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

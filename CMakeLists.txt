@@ -78,6 +78,15 @@ find_package(OpenMP REQUIRED COMPONENTS C)
 # by the targets that use it.
 set(HDF5_PREFER_PARALLEL OFF)
 find_package(HDF5 REQUIRED COMPONENTS C)
+# MPI (OpenMPI from Debian) for `mpirun -n N sampler run` / `trainer run`:
+# ranks share the chunks or muscles; HDF5 stays serial (rank 0 writes the
+# dataset, each rank its own weight files). Default ON when MPI is found.
+find_package(MPI COMPONENTS C QUIET)
+option(MSK_MPI "Build the sampler and the trainer with MPI" ${MPI_C_FOUND})
+if(MSK_MPI AND NOT MPI_C_FOUND)
+  find_package(MPI REQUIRED COMPONENTS C)
+endif()
+message(STATUS "MSK_MPI: ${MSK_MPI}")
 
 enable_testing()
 
@@ -86,5 +95,6 @@ add_subdirectory(sampler)
 add_subdirectory(trainer)
 add_subdirectory(validator)
 add_subdirectory(optimizer)
+add_subdirectory(morphosim)
 add_subdirectory(tests)
 add_subdirectory(bench)

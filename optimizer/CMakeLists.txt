@@ -1,2 +1,16 @@
-# Placeholder until its issue: says so and exits 2.
+# optimizer: optimisation problems on the vetted networks (issue 6: joint
+# torque capacity). optimizer_core holds the NLP layer (nlp.c: blocks,
+# sparse Jacobians, Ipopt driver, finite-difference check), the vetted.json
+# reader and the capacity problem; the tests and bench link it.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+
+add_library(optimizer_core STATIC nlp.c vetted.c capacity.c muscle_params.c)
+target_include_directories(optimizer_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(optimizer_core PUBLIC msk PkgConfig::IPOPT m)
+
+# The command draws its plots through the validator's plots (OpenCV shim in
+# C++: linked with the C++ driver).
+enable_language(CXX)
 add_executable(optimizer main.c)
+target_link_libraries(optimizer PRIVATE optimizer_core validator_plot msk)

@@ -1,3 +1,7 @@
 file(GLOB SAMPLER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.c)
 add_executable(sampler ${SAMPLER_SOURCES})
 target_link_libraries(sampler PRIVATE msk)
+if(MSK_MPI)
+  target_link_libraries(sampler PRIVATE MPI::MPI_C)
+  target_compile_definitions(sampler PRIVATE MSK_HAVE_MPI)
+endif()

@@ -7,7 +7,14 @@
  * run loses at most the chunk in progress and --resume picks up the rest. When
  * every part exists, one thread assembles the HDF5 file (OUT.tmp, renamed to
  * OUT). Every random number is a pure function of (seed, model, muscle,
- * sample), so the bytes do not depend on thread count, order or restarts. */
+ * sample), so the bytes do not depend on thread count, order or restarts.
+ *
+ * Under MPI (built with MSK_MPI, started by mpirun with N > 1 ranks) rank r
+ * computes the chunks c with c % N == r into the same OUT.parts/; after a
+ * barrier (an all-reduce of the ranks' status) rank 0 assembles the file from
+ * the parts exactly as a single process does, so the bytes are the same.
+ * libhdf5 stays serial: only rank 0 opens the HDF5 file. Progress is printed
+ * by rank 0 (its own share of the chunks). */
 #define _POSIX_C_SOURCE 200809L
 #include <dirent.h>
 #include <errno.h>
@@ -31,6 +38,9 @@
 #include "msk/sha256.h"
 #include "msk/plan.h"
 #include "run.h"
+#ifdef MSK_HAVE_MPI
+#include <mpi.h>
+#endif
 
 enum { STREAM_FACTORS = 1, STREAM_POSE = 2 };
 #define PART_MAGIC "MSKPART1"
@@ -62,7 +72,53 @@ typedef struct run_state {
     uint64_t fingerprint;
     char *parts_dir;
     size_t chunk_doubles;     /* capacity of the chunk buffer            */
+    int rank, nrank;          /* MPI: this rank and the number of ranks  */
 } run_state;
+
+/* ---- MPI ------------------------------------------------------------------ */
+/* MPI is started only under a launcher that asks for more than one rank
+ * (mpirun sets OMPI_COMM_WORLD_SIZE or PMI_SIZE), so a plain run never
+ * initialises it. */
+static void mpi_start(run_state *s)
+{
+    s->rank = 0;
+    s->nrank = 1;
+#ifdef MSK_HAVE_MPI
+    const char *n = getenv("OMPI_COMM_WORLD_SIZE");
+    if (!n) n = getenv("PMI_SIZE");
+    if (!n || atoi(n) < 2) return;
+    int ready = 0;
+    MPI_Initialized(&ready);
+    if (!ready) MPI_Init(NULL, NULL);
+    MPI_Comm_rank(MPI_COMM_WORLD, &s->rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &s->nrank);
+#endif
+}
+
+/* Barrier: the worst status of all ranks (MSK_OK only if every rank is OK). */
+static int mpi_status(const run_state *s, int status, msk_error *err)
+{
+#ifdef MSK_HAVE_MPI
+    if (s->nrank > 1) {
+        int worst = 0, mine = status != MSK_OK;
+        MPI_Allreduce(&mine, &worst, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+        if (worst && !status) status = msk_error_set(err, "another MPI rank failed (its message is above)");
+    }
+#else
+    (void)s;
+    (void)err;
+#endif
+    return status;
+}
+
+static void mpi_stop(const run_state *s)
+{
+#ifdef MSK_HAVE_MPI
+    if (s->nrank > 1) MPI_Finalize();
+#else
+    (void)s;
+#endif
+}
 
 /* ---- samples per model --------------------------------------------------- */
 static int64_t model_start(const muscle_job *j, int64_t i)
@@ -617,11 +673,15 @@ static void maybe_kill(int written)
 static int compute_all(run_state *s, chunk_work *w, msk_error *err)
 {
     int64_t total = 0, done = 0;
-    for (int k = 0; k < s->njob; k++) total += s->jobs[k].nsample;
+    for (int c = s->rank; c < s->nchunk; c += s->nrank) {
+        chunk_layout l = layout_of(s, c);
+        for (int k = 0; k < s->njob; k++)
+            total += model_start(&s->jobs[k], l.end) - model_start(&s->jobs[k], l.begin);
+    }
     msk_progress p;
-    msk_progress_start(&p, "sampling", (double)total, "samples");
+    if (s->rank == 0) msk_progress_start(&p, s->nrank > 1 ? "sampling (rank 0)" : "sampling", (double)total, "samples");
     int written = 0;
-    for (int c = 0; c < s->nchunk; c++) {
+    for (int c = s->rank; c < s->nchunk; c += s->nrank) {
         chunk_layout l = layout_of(s, c);
         if (!(s->opt->resume && read_part(s, c, &l, w->buffer) == 0)) {
             if (compute_chunk(s, &l, w, err) || write_part(s, c, &l, w->buffer, err)) return MSK_FAIL;
@@ -629,9 +689,9 @@ static int compute_all(run_state *s, chunk_work *w, msk_error *err)
         }
         for (int k = 0; k < s->njob; k++)
             done += model_start(&s->jobs[k], l.end) - model_start(&s->jobs[k], l.begin);
-        msk_progress_update(&p, (double)done);
+        if (s->rank == 0) msk_progress_update(&p, (double)done);
     }
-    msk_progress_finish(&p, (double)done);
+    if (s->rank == 0) msk_progress_finish(&p, (double)done);
     return MSK_OK;
 }
 
@@ -653,7 +713,9 @@ static int prepare(run_state *s, msk_error *err)
     }
     compute_fingerprint(s);
     s->parts_dir = format_string("%s%s", o->out_path, ".parts");
-    return s->parts_dir ? check_or_create_parts(s, err) : msk_error_set(err, "out of memory");
+    if (!s->parts_dir) return msk_error_set(err, "out of memory");
+    /* One rank checks, clears or creates the parts directory. */
+    return s->rank == 0 ? check_or_create_parts(s, err) : MSK_OK;
 }
 
 static void cleanup(run_state *s)
@@ -683,13 +745,18 @@ int sampler_run(const run_options *o, msk_error *err)
     s.opt = o;
     chunk_work w;
     memset(&w, 0, sizeof w);
-    int status = prepare(&s, err);
+    mpi_start(&s);
+    int status = mpi_status(&s, prepare(&s, err), err);
     if (!status && create_work(&s, &w)) status = msk_error_set(err, "out of memory");
     if (!status) status = compute_all(&s, &w, err);
-    if (!status) status = assemble(&s, w.buffer, err);
-    if (!status && remove_parts(s.parts_dir))
-        fprintf(stderr, "sampler run: warning: could not remove %s\n", s.parts_dir);
+    status = mpi_status(&s, status, err); /* every part is written */
+    if (!status && s.rank == 0) {
+        status = assemble(&s, w.buffer, err);
+        if (!status && remove_parts(s.parts_dir))
+            fprintf(stderr, "sampler run: warning: could not remove %s\n", s.parts_dir);
+    }
     destroy_work(&s, &w);
     cleanup(&s);
+    mpi_stop(&s);
     return status;
 }

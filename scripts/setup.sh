@@ -15,6 +15,7 @@ packages=(
     libomp-dev clang                 # OpenMP under clang, libFuzzer targets
     valgrind
     python3-numpy python3-torch      # trainer cross-checks
+    libopenmpi-dev openmpi-bin       # mpirun -n N sampler run / trainer run
 )
 
 missing=()

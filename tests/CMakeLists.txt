@@ -123,3 +123,21 @@ target_link_libraries(test_simbody PRIVATE validator_core)
 target_link_libraries(test_dynamics PRIVATE validator_audit)
 target_compile_definitions(test_dynamics PRIVATE
                            MSK_WEIGHTS_DEFAULT="${CMAKE_SOURCE_DIR}/weights/Hamner_modified")
+
+# test_skeleton integrates the Simbody skeleton with the muscles through the
+# skeleton audit (validator_audit, which links validator_core); networks from
+# weights/Hamner_modified.
+target_link_libraries(test_skeleton PRIVATE validator_audit)
+target_compile_definitions(test_skeleton PRIVATE
+                           MSK_WEIGHTS_DEFAULT="${CMAKE_SOURCE_DIR}/weights/Hamner_modified")
+
+# morphosim run --quick end to end: stamps, a second run does nothing, a run
+# killed in the trainer resumes.
+add_test(NAME pipeline_quick
+         COMMAND ${BASH} ${CMAKE_CURRENT_SOURCE_DIR}/pipeline_quick.sh $<TARGET_FILE:morphosim>)
+set_tests_properties(pipeline_quick PROPERTIES ENVIRONMENT "MSK_SHARED=${MSK_SHARED}" TIMEOUT 600)
+
+# mpirun -n 2 sampler run / trainer run equal one process (skipped without mpirun).
+add_test(NAME mpi_equal
+         COMMAND ${BASH} ${CMAKE_CURRENT_SOURCE_DIR}/mpi_equal.sh $<TARGET_FILE:sampler> $<TARGET_FILE:trainer>)
+set_tests_properties(mpi_equal PROPERTIES ENVIRONMENT "MSK_SHARED=${MSK_SHARED}" SKIP_RETURN_CODE 77)

@@ -9,3 +9,7 @@ set_source_files_properties(kernel.c train.c PROPERTIES COMPILE_OPTIONS "${MSK_F
 
 add_executable(trainer main.c run.c eval.c)
 target_link_libraries(trainer PRIVATE trainer_core msk OpenMP::OpenMP_C)
+if(MSK_MPI)
+  target_link_libraries(trainer PRIVATE MPI::MPI_C)
+  target_compile_definitions(trainer PRIVATE MSK_HAVE_MPI)
+endif()

@@ -8,10 +8,19 @@
  * section `hdf5`. Each weights file is written to a temporary name and
  * renamed (msk_weights_save), so a killed run loses at most the muscles in
  * progress, and --resume trains only the muscles without an up-to-date file.
- * The summary (training.json, training.tsv) is written last. */
+ * The summary (training.json, training.tsv) is written last.
+ *
+ * Under MPI (built with MSK_MPI, started by mpirun with N > 1 ranks) the
+ * muscles to train, in the cost-sorted order, are dealt round-robin: rank r
+ * trains those at positions t with t % N == r and saves their files; after a
+ * barrier (an all-reduce of the ranks' status) rank 0 reads the other ranks'
+ * files back for the summary. A network does not depend on who trains it, so
+ * the files equal a single process's up to train_seconds. Only rank 0 prints
+ * the per-muscle lines and the summary. */
 #define _POSIX_C_SOURCE 200809L
 #include <errno.h>
 #include <math.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -28,6 +37,9 @@
 #include "msk/weights.h"
 #include "train.h"
 #include "trainer.h"
+#ifdef MSK_HAVE_MPI
+#include <mpi.h>
+#endif
 
 /* Fixed parts of the training set-up (train_config), recorded in the
  * summary's settings. */
@@ -66,10 +78,57 @@ struct run_state {
                                   then the kept muscles in dataset order    */
     double total_cost, done_cost;
     int ntrain, ndone, nskipped, nkept;
+    int nmine;                 /* muscles this rank trains                 */
     int threads;
     double start, train_start, interval;
     int abort;
+    int nsaved;                /* networks saved by this run (test hook)   */
+    int rank, nrank;           /* MPI: this rank and the number of ranks   */
 };
+
+/* ---- MPI ------------------------------------------------------------------ */
+/* Started only under a launcher asking for more than one rank, so a plain
+ * run never initialises MPI. */
+static void mpi_start(run_state *s)
+{
+    s->rank = 0;
+    s->nrank = 1;
+#ifdef MSK_HAVE_MPI
+    const char *n = getenv("OMPI_COMM_WORLD_SIZE");
+    if (!n) n = getenv("PMI_SIZE");
+    if (!n || atoi(n) < 2) return;
+    int ready = 0;
+    MPI_Initialized(&ready);
+    if (!ready) MPI_Init(NULL, NULL);
+    MPI_Comm_rank(MPI_COMM_WORLD, &s->rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &s->nrank);
+#endif
+}
+
+/* Barrier: MSK_OK only if every rank is OK. */
+static int mpi_status(const run_state *s, int status, msk_error *err)
+{
+#ifdef MSK_HAVE_MPI
+    if (s->nrank > 1) {
+        int worst = 0, mine = status != MSK_OK;
+        MPI_Allreduce(&mine, &worst, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+        if (worst && !status) status = msk_error_set(err, "another MPI rank failed (its message is above)");
+    }
+#else
+    (void)s;
+    (void)err;
+#endif
+    return status;
+}
+
+static void mpi_stop(const run_state *s)
+{
+#ifdef MSK_HAVE_MPI
+    if (s->nrank > 1) MPI_Finalize();
+#else
+    (void)s;
+#endif
+}
 
 uint32_t trainer_muscle_stream(const char *name)
 {
@@ -237,10 +296,10 @@ static int check_existing(run_state *s, msk_error *err)
         if (!reason) {
             j->skipped = 1;
             s->nskipped++;
-            fprintf(stderr, "trainer run: %s: skipped (%s is up to date)\n", j->mu->name, j->path);
+            if (s->rank == 0) fprintf(stderr, "trainer run: %s: skipped (%s is up to date)\n", j->mu->name, j->path);
         } else {
             memset(j->meta, 0, sizeof *j->meta);
-            fprintf(stderr, "trainer run: %s: retraining: %s\n", j->mu->name, reason);
+            if (s->rank == 0) fprintf(stderr, "trainer run: %s: retraining: %s\n", j->mu->name, reason);
         }
     }
     return MSK_OK;
@@ -294,6 +353,7 @@ static void on_epoch(void *ctx, int epoch, int epochs, double train_loss, double
     double now = msk_seconds();
     if (now < j->next_report) return;
     j->next_report = now + j->run->interval;
+    if (j->run->rank != 0) return;
     double eta = (now - j->start) / epoch * (epochs - epoch);
     fprintf(stderr, "trainer run: %s: epoch %d/%d, loss train %.4g validation %.4g, ETA %.0f s\n", j->mu->name,
             epoch, epochs, train_loss, val_loss, eta);
@@ -333,6 +393,7 @@ static void format_moments(char *buf, size_t size, const double *v, int n, doubl
 
 static void report_done(run_state *s, const job *j)
 {
+    if (s->rank != 0) return;
     const msk_weights_meta *m = j->meta;
     char moments[512];
     format_moments(moments, sizeof moments, m->val_rmse_moment, m->ncoord, 1e3);
@@ -345,9 +406,22 @@ static void report_done(run_state *s, const job *j)
         fprintf(stderr,
                 "trainer run: [%d/%d] %s: %d-%d-%d-1 trained in %.1f s, best epoch %d/%d, validation RMSE "
                 "l_mt %.4g mm, moment arms %s mm; ETA %.0f s\n",
-                s->ndone, s->ntrain, j->mu->name, j->mu->nin, j->nh1, j->nh2, m->train_seconds, m->best_epoch,
+                s->ndone, s->nmine, j->mu->name, j->mu->nin, j->nh1, j->nh2, m->train_seconds, m->best_epoch,
                 m->epochs, m->val_rmse_length * 1e3, moments[0] ? moments : "-", eta);
     }
+}
+
+/* Test hook: MSK_TRAINER_KILL_AFTER=N kills the process (SIGKILL) once N
+ * networks of this run are saved, to test that an interrupted run resumes
+ * (mirrors the sampler's MSK_SAMPLER_KILL_AFTER). */
+static void maybe_kill(run_state *s)
+{
+    const char *v = getenv("MSK_TRAINER_KILL_AFTER");
+    if (!v || !*v) return;
+    int saved;
+#pragma omp atomic capture
+    saved = ++s->nsaved;
+    if (saved >= atoi(v)) raise(SIGKILL);
 }
 
 static int train_job(run_state *s, job *j)
@@ -382,6 +456,7 @@ static int train_job(run_state *s, job *j)
         status = msk_weights_save(j->path, net, j->meta, &j->err);
     }
     msk_mlp_destroy(net);
+    if (!status) maybe_kill(s);
     if (status) {
         msk_error_prefix(&j->err, "%s: ", mu->name);
         j->failed = 1;
@@ -404,19 +479,28 @@ static int train_all(run_state *s, msk_error *err)
     if (!todo) return msk_error_set(err, "out of memory");
     int ntodo = 0;
     for (int k = 0; k < s->njob; k++)
-        if (!s->jobs[k].skipped && !s->jobs[k].kept) {
-            todo[ntodo++] = &s->jobs[k];
-            s->total_cost += s->jobs[k].cost;
-        }
+        if (!s->jobs[k].skipped && !s->jobs[k].kept) todo[ntodo++] = &s->jobs[k];
     qsort(todo, (size_t)ntodo, sizeof *todo, by_cost);
     s->ntrain = ntodo;
+    /* This rank's share: every nrank-th muscle of the cost order. */
+    int nmine = 0;
+    for (int t = s->rank; t < ntodo; t += s->nrank) {
+        todo[nmine++] = todo[t];
+        s->total_cost += todo[t]->cost;
+    }
+    s->nmine = nmine;
     s->train_start = msk_seconds();
-    int used = s->threads < ntodo ? s->threads : ntodo;
-    if (ntodo > 0)
-        fprintf(stderr, "trainer run: training %d of %d muscles on %d thread%s\n", ntodo, s->njob, used,
-                used == 1 ? "" : "s");
+    int used = s->threads < nmine ? s->threads : nmine;
+    if (ntodo > 0 && s->rank == 0) {
+        if (s->nrank > 1)
+            fprintf(stderr, "trainer run: training %d of %d muscles on %d MPI ranks (rank 0: %d on %d thread%s)\n",
+                    ntodo, s->njob, s->nrank, nmine, used, used == 1 ? "" : "s");
+        else
+            fprintf(stderr, "trainer run: training %d of %d muscles on %d thread%s\n", ntodo, s->njob, used,
+                    used == 1 ? "" : "s");
+    }
 #pragma omp parallel for schedule(dynamic, 1)
-    for (int t = 0; t < ntodo; t++) {
+    for (int t = 0; t < nmine; t++) {
         int stop;
 #pragma omp atomic read
         stop = s->abort;
@@ -427,12 +511,21 @@ static int train_all(run_state *s, msk_error *err)
         }
     }
     int status = MSK_OK;
-    for (int t = 0; t < ntodo && !status; t++)
+    for (int t = 0; t < nmine && !status; t++)
         if (todo[t]->failed) {
             *err = todo[t]->err;
             status = MSK_FAIL;
         }
     free(todo);
+    status = mpi_status(s, status, err); /* every rank's files are saved */
+    /* Rank 0: the other ranks' networks, read back for the summary. */
+    for (int k = 0; k < s->njob && !status && s->nrank > 1 && s->rank == 0; k++) {
+        job *j = &s->jobs[k];
+        if (j->skipped || j->kept || j->meta->epochs > 0) continue;
+        msk_mlp *n = msk_weights_load(j->path, j->meta, err);
+        if (!n) status = MSK_FAIL;
+        msk_mlp_destroy(n);
+    }
     return status;
 }
 
@@ -575,6 +668,7 @@ int trainer_run(const trainer_run_options *o, msk_error *err)
     s.o = o;
     s.start = msk_seconds();
     s.interval = isatty(STDERR_FILENO) ? REPORT_TTY : REPORT_LOG;
+    mpi_start(&s);
 #ifdef _OPENMP
     s.threads = omp_get_max_threads();
 #else
@@ -589,7 +683,13 @@ int trainer_run(const trainer_run_options *o, msk_error *err)
     }
     if (!status) status = make_dirs(o->out_dir, err);
     if (!status) status = check_existing(&s, err);
+    status = mpi_status(&s, status, err);
     if (!status) status = train_all(&s, err);
+    if (s.rank != 0) { /* the summary is rank 0's */
+        cleanup(&s);
+        mpi_stop(&s);
+        return status;
+    }
     if (!status) status = add_kept(&s, err);
     double wall = msk_seconds() - s.start;
     if (!status) status = write_summary(&s, "training.json", write_json, wall, err);
@@ -599,5 +699,6 @@ int trainer_run(const trainer_run_options *o, msk_error *err)
                 s.ntrain, s.nskipped, wall, s.njob, o->out_dir,
                 o->out_dir[0] && o->out_dir[strlen(o->out_dir) - 1] == '/' ? "" : "/");
     cleanup(&s);
+    mpi_stop(&s);
     return status;
 }

@@ -40,3 +40,10 @@ target_sources(validator_audit PRIVATE dynamics.c)
 target_link_libraries(validator_audit PUBLIC validator_plot
                       PRIVATE SUNDIALS::cvodes_shared SUNDIALS::nvecserial_shared
                               SUNDIALS::sunmatrixband_shared SUNDIALS::sunlinsolband_shared)
+
+# validator_audit also holds the skeleton audit (skeleton.c, issue 5 part 2):
+# forward dynamics of the Simbody skeleton (validator_core) with the muscles,
+# CVODES BDF with a dense direct solver.
+target_sources(validator_audit PRIVATE skeleton.c)
+target_link_libraries(validator_audit PUBLIC validator_core
+                      PRIVATE SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared)

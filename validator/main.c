@@ -19,6 +19,7 @@
 
 #include "audit.h"
 #include "dynamics.h"
+#include "skeleton.h" /* skeleton audit (dynamic audit part 2) */
 #include "figures.h"
 #include "msk/cli.h"
 #include "msk/dataset.h"
@@ -181,13 +182,22 @@ static int run_run(const char *const *opt, msk_error *err)
     audit_result r;
     static figure_list figures;
     static char dynamics_html[4096];
-    report_context rc = {m, opt[OPT_MODEL], "", opt[OPT_WEIGHTS], opt[OPT_OUT], &config, &r, &figures, dynamics_html};
+    report_context rc = {m, opt[OPT_MODEL], "", opt[OPT_WEIGHTS], opt[OPT_OUT], &config, &r, &figures, dynamics_html, NULL};
     int status = msk_sha256_file(opt[OPT_MODEL], rc.model_sha256, err);
     if (!status) status = audit_run(m, opt[OPT_WEIGHTS], &config, &r, err);
     if (!status) status = report_vetted(&rc, err);
     if (!status) status = report_summary(&rc, err);
     if (!status) status = figures_write(m, &r, &config, opt[OPT_OUT], &figures, err);
     if (!status) status = dynamic_audit(m, opt, &config, &figures, dynamics_html, sizeof dynamics_html, err);
+    /* ---- skeleton audit (dynamic audit part 2, skeleton.h): skeleton.json, its plots and a
+     * paragraph after the dynamic audit's; needs the sprint motion (second of --motions). ---- */
+    static char skeleton_html[16384];
+    skeleton_html[0] = '\0';
+    rc.skeleton_html = skeleton_html;
+    if (!status && config.nmotion >= 2)
+        status = skeleton_report(m, opt[OPT_WEIGHTS], config.motions[1], NULL, opt[OPT_MUSCLE_PARAMETERS], opt[OPT_OUT],
+                                 &figures, skeleton_html, sizeof skeleton_html, err);
+    /* ---- end of the skeleton audit ---- */
     if (!status) status = report_html(&rc, err);
     int all_pass = 1;
     if (!status) {

@@ -244,6 +244,7 @@ static int write_html(const report_context *c, FILE *f)
             c->config->test_models, (unsigned long long)c->config->seed, c->config->poses_per_model,
             (long long)r->samples);
     if (c->dynamics_html) fputs(c->dynamics_html, f);
+    if (c->skeleton_html) fputs(c->skeleton_html, f);
     const figure_list *figs = c->figures;
     for (int i = 0; figs && i < figs->n; i++) {
         fputs(i ? "" : "<h2>Plots</h2>\n", f);

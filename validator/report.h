@@ -18,6 +18,7 @@ typedef struct report_context {
     const audit_result *audit;
     const figure_list *figures;    /* plots to show, may be NULL          */
     const char *dynamics_html;     /* paragraph on the dynamic audit, or NULL */
+    const char *skeleton_html;     /* paragraph on the skeleton audit (skeleton.h), or NULL */
 } report_context;
 
 int report_vetted(const report_context *c, msk_error *err);

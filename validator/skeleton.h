@@ -114,6 +114,11 @@ typedef struct skeleton_result {
     double *div_time;              /* nsample: max over the rotational free
                                       coordinates of |dq| (deg), NaN beyond
                                       ncommon                                 */
+    double *motion_dev;            /* nfree: max over the reference run's valid
+                                      samples of |q_ref - q_motion| (deg / mm):
+                                      how far the open-loop simulation (no
+                                      ground contact, pelvis welded) leaves the
+                                      recorded sprint, for scale               */
     double seconds;                /* wall time of the whole audit           */
 } skeleton_result;
 

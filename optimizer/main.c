@@ -191,7 +191,7 @@ static int run_capacity(const char *const *opt, msk_error *err)
         msk_error_set(err, "out of memory");
         goto done;
     }
-    nlp_options o = {.tol = getenv("CAPTOL") ? atof(getenv("CAPTOL")) : 1e-8};
+    nlp_options o = {.tol = 1e-8};
     size_t r = 0;
     int nfail = 0;
     double worst_oracle = 0, total_seconds = 0;
@@ -306,7 +306,7 @@ static int run_capacity(const char *const *opt, msk_error *err)
     printf("models: %d, solves: %ld (%.3f s in Ipopt, %.2f ms each), not converged: %d, "
            "largest |Ipopt - closed form| / max(1, |closed form|): %.2e\n",
            nmodel, nsolve, total_seconds, nsolve ? 1e3 * total_seconds / (double)nsolve : 0.0, nfail, worst_oracle);
-    printf("model\tcoordinate\tdirection\tmean_normalised_network\tmean_normalised_reference\tmax_rel_net_vs_ref\n");
+    printf("model\tcoordinate\tdirection\tmean_normalised_network\tmean_normalised_reference\tmax_abs_net_minus_ref_over_peak\n");
     double *xs = malloc(sizeof *xs * (size_t)npose * (size_t)nmodel);
     double *ys = malloc(sizeof *ys * (size_t)npose * (size_t)nmodel);
     if (!xs || !ys) {
@@ -321,8 +321,10 @@ static int run_capacity(const char *const *opt, msk_error *err)
             msk_plot_series series[8];
             int ns = 0;
             for (int mi = 0; mi < nmodel; mi++) {
-                double sn = 0, sr = 0, worst = 0;
+                double sn = 0, sr = 0, worst = 0, peak = 0;
                 int cnt = 0;
+                for (size_t i = 0; i < nrow; i++)
+                    if (rows[i].model == mi && rows[i].dof == k && rows[i].dir == dir) peak = fmax(peak, fabs(rows[i].ref));
                 for (size_t i = 0; i < nrow; i++) {
                     const row *w = &rows[i], *gen = &rows[i % per_model];
                     if (w->model != mi || w->dof != k || w->dir != dir) continue;
@@ -330,7 +332,7 @@ static int run_capacity(const char *const *opt, msk_error *err)
                     ys[mi * npose + w->pose] = w->net / gen->net;
                     sn += w->net / gen->net;
                     sr += w->ref / gen->ref;
-                    double e = fabs(w->net - w->ref) / fmax(fabs(w->ref), 1.0);
+                    double e = fabs(w->net - w->ref) / peak;
                     if (e > worst) worst = e;
                     cnt++;
                 }

@@ -188,12 +188,16 @@ int nlp_solve(const nlp *p, const nlp_options *o, double *x, nlp_result *r, msk_
     AddIpoptStrOption(ip, "hessian_approximation", "limited-memory");
     AddIpoptStrOption(ip, "linear_solver", "mumps");
     AddIpoptStrOption(ip, "mu_strategy", "adaptive");
+    /* SR1 rather than BFGS updates: on the capacity problem (flat directions
+     * where a muscle's moment arm or f_L vanishes) BFGS needed up to 3000
+     * iterations at some poses, SR1 at most ~30 (all converged). */
+    AddIpoptStrOption(ip, "limited_memory_update_type", "sr1");
     AddIpoptStrOption(ip, "sb", "yes");
     AddIpoptIntOption(ip, "print_level", o->print_level);
     AddIpoptIntOption(ip, "max_iter", o->max_iter > 0 ? o->max_iter : 3000);
     AddIpoptNumOption(ip, "tol", o->tol > 0 ? o->tol : 1e-8);
     if (o->constr_viol_tol > 0) AddIpoptNumOption(ip, "constr_viol_tol", o->constr_viol_tol);
-    const char *extra = getenv("NLP_EXTRA");
+    const char *extra = getenv("MSK_IPOPT_OPTIONS");
     if (extra) {
         char buf[512];
         snprintf(buf, sizeof buf, "%s", extra);

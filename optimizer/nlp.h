@@ -87,7 +87,9 @@ void nlp_set_objective(nlp *p, nlp_obj_fn f, void *ctx);
 void nlp_eval_g(const nlp *p, const double *x, double *g);
 void nlp_eval_jac(const nlp *p, const double *x, double *jac);
 
-/* Solves from p->x0 with Ipopt; x receives the solution (nx). Returns
+/* Solves from p->x0 with Ipopt (MUMPS, limited-memory SR1 Hessian, adaptive
+ * mu; the environment's MSK_IPOPT_OPTIONS="name=value,..." adds or overrides
+ * Ipopt options, for experiments); x receives the solution (nx). Returns
  * MSK_OK when Ipopt ran (whatever its status, in r->status), MSK_FAIL when
  * it could not be set up. */
 int nlp_solve(const nlp *p, const nlp_options *o, double *x, nlp_result *r, msk_error *err);

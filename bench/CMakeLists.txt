@@ -11,3 +11,9 @@ if(TARGET trainer_core)
   add_executable(bench_trainer bench_trainer.c)
   target_link_libraries(bench_trainer PRIVATE trainer_core msk)
 endif()
+
+# bench_capacity: time per `optimizer capacity` solve (Ipopt on the networks
+# and on the reference geometry, and the closed form), and for all DOFs and
+# poses of one model. Run from the repository root: build/bench/bench_capacity.
+add_executable(bench_capacity bench_capacity.c)
+target_link_libraries(bench_capacity PRIVATE optimizer_core msk)

@@ -141,3 +141,14 @@ set_tests_properties(pipeline_quick PROPERTIES ENVIRONMENT "MSK_SHARED=${MSK_SHA
 add_test(NAME mpi_equal
          COMMAND ${BASH} ${CMAKE_CURRENT_SOURCE_DIR}/mpi_equal.sh $<TARGET_FILE:sampler> $<TARGET_FILE:trainer>)
 set_tests_properties(mpi_equal PROPERTIES ENVIRONMENT "MSK_SHARED=${MSK_SHARED}" SKIP_RETURN_CODE 77)
+
+# test_optimizer: the optimizer's NLP layer (Ipopt) and capacity problem on
+# the committed networks; optimizer_cli: `optimizer capacity` end to end and
+# its refusals of altered or unvetted weights (copies in a temporary dir).
+target_link_libraries(test_optimizer PRIVATE optimizer_core)
+target_compile_definitions(test_optimizer PRIVATE
+                           MSK_WEIGHTS_DEFAULT="${CMAKE_SOURCE_DIR}/weights/Hamner_modified")
+add_test(NAME optimizer_cli
+         COMMAND ${BASH} ${CMAKE_CURRENT_SOURCE_DIR}/optimizer_cli.sh $<TARGET_FILE:optimizer>
+                 $<TARGET_FILE:perturb_weights> ${CMAKE_SOURCE_DIR}/weights/Hamner_modified)
+set_tests_properties(optimizer_cli test_optimizer PROPERTIES ENVIRONMENT "MSK_SHARED=${MSK_SHARED}")

@@ -1,0 +1,57 @@
+#!/usr/bin/env bash
+# optimizer_cli.sh OPTIMIZER PERTURB WEIGHTS - `optimizer capacity` end to end
+# on the committed networks (3 poses): the outputs exist and converge; a
+# weights file altered after vetting is refused naming the muscle; a weights
+# directory without vetted.json is refused; a muscle left out of vetted.json
+# keeps its joints out of the output and is named. WEIGHTS is only read.
+set -uo pipefail
+optimizer=$1 perturb=$2 weights=$3
+here=$(cd "$(dirname "$0")" && pwd)
+source "$here/expect.sh"
+shared=${MSK_SHARED:-../shared}
+model=$shared/models/Hamner_modified.osim
+tmp=$(mktemp -d "${TMPDIR:-/tmp}/optimizer_cli.XXXXXX")
+trap 'rm -rf "$tmp"' EXIT
+cap() { "$optimizer" capacity --model "$model" --poses 3 "$@"; }
+
+# ---- works: 3 DOFs x 2 directions x 3 poses, all converged -----------------------
+expect 0 "" cap --weights "$weights" --out "$tmp/r"
+for f in capacity.tsv parameters.tsv models.tsv skipped.tsv capacity_hip_flexion_r_flexion.png \
+         capacity_ankle_angle_r_plantarflexion.png; do
+    [[ -s $tmp/r/$f ]] || fail "no $f"
+done
+[[ $(wc -l <"$tmp/r/capacity.tsv") == 19 ]] || fail "capacity.tsv: $(wc -l <"$tmp/r/capacity.tsv") lines, expected 19"
+awk -F'\t' 'NR > 1 && ($10 != 0 || $13 != 0) {bad = 1} END {exit bad}' "$tmp/r/capacity.tsv" ||
+    fail "an Ipopt solve did not succeed"
+grep -q "not converged: 0" "$tmp/out" || fail "summary does not report convergence"
+[[ $(wc -l <"$tmp/r/skipped.tsv") == 1 ]] || fail "joints skipped with all muscles vetted"
+
+# ---- usage --------------------------------------------------------------------
+expect 2 "" "$optimizer" capacity --model "$model" --weights "$weights"
+expect 2 "" cap --weights "$weights" --out "$tmp/r" --poses 1
+
+# ---- altered weights: refused, naming the muscle ------------------------------
+mkdir -p "$tmp/w"
+cp "$weights"/*.h5 "$weights"/vetted.json "$tmp/w/"
+"$perturb" "$tmp/w/glut_max1_r.h5" w2 1.01 >/dev/null || fail "perturb_weights"
+expect 1 "muscle glut_max1_r: refusing altered weights" cap --weights "$tmp/w" --out "$tmp/r2"
+cp "$weights/glut_max1_r.h5" "$tmp/w/"
+
+# ---- unvetted: a muscle missing from vetted.json keeps its joint out ------------------
+grep -v '"muscle": "soleus_r"' "$weights/vetted.json" >"$tmp/w/vetted.json"
+expect 0 "" cap --weights "$tmp/w" --out "$tmp/r3"
+grep -q "ankle_angle_r not evaluated: muscle soleus_r not in vetted.json" "$tmp/err" ||
+    fail "unvetted muscle not named on stderr: $(head -c 300 "$tmp/err")"
+grep -q $'^ankle_angle_r\tsoleus_r\t' "$tmp/r3/skipped.tsv" || fail "skipped.tsv does not name soleus_r"
+! grep -q ankle_angle_r "$tmp/r3/capacity.tsv" || fail "ankle evaluated with an unvetted muscle"
+grep -q hip_flexion_r "$tmp/r3/capacity.tsv" || fail "hip not evaluated"
+
+# ---- no vetted.json: refused ----------------------------------------------------------
+rm "$tmp/w/vetted.json"
+expect 1 "no vetted.json" cap --weights "$tmp/w" --out "$tmp/r4"
+
+# ---- damaged vetted.json ----------------------------------------------------------
+head -c 3000 "$weights/vetted.json" >"$tmp/w/vetted.json"
+expect 1 "not a morphosim vetted.json" cap --weights "$tmp/w" --out "$tmp/r5"
+
+summary

@@ -18,24 +18,6 @@ const cap_dof cap_dofs[] = {
 const int cap_ndof = (int)(sizeof cap_dofs / sizeof cap_dofs[0]);
 
 /* ---- networks ------------------------------------------------------------ */
-static int expected_inputs(const msk_model *m, int i, char names[][MSK_WEIGHTS_NAME_MAX], int *source)
-{
-    const msk_muscle *mu = &m->muscles[i];
-    int n = 0;
-    for (int b = 0; b < mu->nbody; b++)
-        for (int e = 0; e < 3; e++, n++) {
-            int body = m->muscle_bodies[mu->body_adr + b];
-            snprintf(names[n], MSK_WEIGHTS_NAME_MAX, "scale.%s.%c", MSK_NAME(m, m->bodies[body].name), "xyz"[e]);
-            source[n] = body * 3 + e;
-        }
-    for (int k = 0; k < mu->ncoord; k++, n++) {
-        int c = m->muscle_coords[mu->coord_adr + k];
-        snprintf(names[n], MSK_WEIGHTS_NAME_MAX, "%s", MSK_NAME(m, m->coords[c].name));
-        source[n] = -1 - c;
-    }
-    return n;
-}
-
 int cap_networks_load(cap_networks *n, const msk_model *g, const char *model_path, const char *dir,
                       msk_error *err)
 {
@@ -66,7 +48,6 @@ int cap_networks_load(cap_networks *n, const msk_model *g, const char *model_pat
         cap_networks_free(n);
         return msk_error_set(err, "out of memory");
     }
-    static char names[MSK_MLP_MAX_IN * 4][MSK_WEIGHTS_NAME_MAX];
     int source[MSK_MLP_MAX_IN * 4];
     for (int i = 0; i < g->nmuscle; i++) {
         const char *name = MSK_NAME(g, g->muscles[i].name);
@@ -98,9 +79,8 @@ int cap_networks_load(cap_networks *n, const msk_model *g, const char *model_pat
             free(meta);
             goto fail;
         }
-        int nin = expected_inputs(g, i, names, source);
-        int same = strcmp(meta->muscle, name) == 0 && nin == n->net[i]->nin && meta->ncoord == g->muscles[i].ncoord;
-        for (int k = 0; same && k < nin; k++) same = strcmp(names[k], meta->in_names[k]) == 0;
+        int nin = n->net[i]->nin;
+        int same = msk_weights_match(g, i, meta, source) && nin == meta->nin;
         free(meta);
         if (!same) {
             msk_error_set(err, "muscle %s: %s: the network's inputs differ from the muscle's bodies and coordinates",
@@ -136,8 +116,7 @@ void cap_networks_free(cap_networks *n)
 
 void cap_network_inputs(const cap_networks *n, int i, const double *f, const double *q, double *x)
 {
-    const int *s = n->source[i];
-    for (int k = 0; k < n->net[i]->nin; k++) x[k] = s[k] >= 0 ? f[s[k]] : q[-1 - s[k]];
+    msk_weights_gather(n->source[i], n->net[i]->nin, f, q, x);
 }
 
 /* ---- the problem ------------------------------------------------------------ */

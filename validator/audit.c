@@ -25,24 +25,6 @@ enum { STREAM_MODELS = 21, STREAM_POSES = 22, STREAM_CORNERS = 23 };
 #define MOTION_MODELS 6
 
 /* ---- networks ----------------------------------------------------------- */
-static int expected_inputs(const msk_model *m, int i, char names[][MSK_WEIGHTS_NAME_MAX], int *source)
-{
-    const msk_muscle *mu = &m->muscles[i];
-    int n = 0;
-    for (int b = 0; b < mu->nbody; b++)
-        for (int e = 0; e < 3; e++, n++) {
-            int body = m->muscle_bodies[mu->body_adr + b];
-            snprintf(names[n], MSK_WEIGHTS_NAME_MAX, "scale.%s.%c", MSK_NAME(m, m->bodies[body].name), "xyz"[e]);
-            source[n] = body * 3 + e;
-        }
-    for (int k = 0; k < mu->ncoord; k++, n++) {
-        int c = m->muscle_coords[mu->coord_adr + k];
-        snprintf(names[n], MSK_WEIGHTS_NAME_MAX, "%s", MSK_NAME(m, m->coords[c].name));
-        source[n] = -1 - c;
-    }
-    return n;
-}
-
 /* Loads the muscle's network if present; a file that exists but does not
  * load is an error for the run (a damaged weights directory). */
 static int load_network(const msk_model *m, const char *dir, audit_muscle *a, msk_error *err)
@@ -58,12 +40,8 @@ static int load_network(const msk_model *m, const char *dir, audit_muscle *a, ms
     if (!(a->net = msk_weights_load(a->weights_path, &a->meta, err))) return MSK_FAIL;
     if (msk_sha256_file(a->weights_path, a->weights_sha256, err)) return MSK_FAIL;
     a->have_network = 1;
-    static char names[MSK_MLP_MAX_IN * 4][MSK_WEIGHTS_NAME_MAX];
-    int source[MSK_MLP_MAX_IN * 4];
-    int n = expected_inputs(m, a->muscle, names, source);
-    int same = strcmp(a->meta.muscle, name) == 0 && n == a->net->nin && a->meta.ncoord == m->muscles[a->muscle].ncoord;
-    for (int i = 0; same && i < n; i++) same = strcmp(names[i], a->meta.in_names[i]) == 0;
-    if (!same) {
+    int source[MSK_MLP_MAX_IN], n = a->net->nin;
+    if (!msk_weights_match(m, a->muscle, &a->meta, source) || n != a->meta.nin) {
         a->have_network = 0;
         snprintf(a->reason, sizeof a->reason, "the network's inputs differ from the muscle's coordinates and bodies");
         return MSK_OK;
@@ -120,7 +98,7 @@ static int near_switch(const msk_model *m, int i, const double *q)
 /* Network inputs of a muscle at (factors, q). */
 static void network_inputs(const audit_muscle *a, const double *f, const double *q, double *x)
 {
-    for (int i = 0; i < a->net->nin; i++) x[i] = a->source[i] >= 0 ? f[a->source[i]] : q[-1 - a->source[i]];
+    msk_weights_gather(a->source, a->net->nin, f, q, x);
 }
 
 /* ---- errors ----------------------------------------------------------------- */

@@ -58,22 +58,8 @@ int dynamics_network_load(const msk_model *m, int muscle, const char *dir, dynam
         return 0;
     }
     int n = 3 * mu->nbody + mu->ncoord;
-    int *source = malloc(sizeof *source * (size_t)(n > 0 ? n : 1));
-    int same = source && strcmp(meta->muscle, name) == 0 && n == net->nin && meta->ncoord == mu->ncoord &&
-               net->ncoord == mu->ncoord;
-    for (int b = 0, k = 0; same && b < mu->nbody; b++)
-        for (int e = 0; same && e < 3; e++, k++) {
-            int body = m->muscle_bodies[mu->body_adr + b];
-            char want[MSK_WEIGHTS_NAME_MAX + 16];
-            snprintf(want, sizeof want, "scale.%s.%c", MSK_NAME(m, m->bodies[body].name), "xyz"[e]);
-            same = strcmp(want, meta->in_names[k]) == 0;
-            source[k] = body * 3 + e;
-        }
-    for (int j = 0; same && j < mu->ncoord; j++) {
-        int c = m->muscle_coords[mu->coord_adr + j];
-        same = strcmp(MSK_NAME(m, m->coords[c].name), meta->in_names[3 * mu->nbody + j]) == 0;
-        source[3 * mu->nbody + j] = -1 - c;
-    }
+    int *source = malloc(sizeof *source * (size_t)(MSK_MLP_MAX_IN > n ? MSK_MLP_MAX_IN : n));
+    int same = source && msk_weights_match(m, muscle, meta, source) && n == net->nin && net->ncoord == mu->ncoord;
     if (!same) {
         snprintf(reason, reason_size, "%s", source ? "the network's inputs differ from the muscle's bodies and coordinates"
                                                    : "out of memory");
@@ -142,8 +128,7 @@ static void geometry_at(integ *g, double t)
         } else {
             const dynamics_network *nw = &p->networks[i];
             double x[MSK_MLP_MAX_IN];
-            for (int k = 0; k < nw->net->nin; k++)
-                x[k] = nw->source[k] >= 0 ? p->factors[nw->source[k]] : g->q[-1 - nw->source[k]];
+            msk_weights_gather(nw->source, nw->net->nin, p->factors, g->q, x);
             g->l[i] = msk_mlp_geometry(nw->net, x, R, NULL, NULL, NULL);
             double v = 0;
             for (int j = 0; j < mu->ncoord; j++) v -= R[j] * g->qdot[m->muscle_coords[mu->coord_adr + j]];

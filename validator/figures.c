@@ -108,7 +108,7 @@ static int sweep(const msk_model *g, const msk_plan *plan, const audit_muscle *a
             d->q[coord] = x[p];
             msk_geometry(scaled, d);
             double in[MSK_MLP_MAX_IN], R[MSK_MLP_MAX_IN];
-            for (int i = 0; i < nin; i++) in[i] = a->source[i] >= 0 ? f[a->source[i]] : d->q[-1 - a->source[i]];
+            msk_weights_gather(a->source, nin, f, d->q, in);
             double l = msk_mlp_geometry(a->net, in, R, NULL, NULL, NULL);
             yl[2 * s][p] = 1e3 * d->length[a->muscle];
             yl[2 * s + 1][p] = 1e3 * l;
@@ -163,7 +163,7 @@ static int heatmap(const msk_model *g, const msk_plan *plan, const audit_muscle 
             d->q[c2] = lo2 + (hi2 - lo2) * (iy + 0.5) / HEAT_POINTS;
             msk_geometry(g, d);
             double in[MSK_MLP_MAX_IN], R[MSK_MLP_MAX_IN];
-            for (int i = 0; i < a->net->nin; i++) in[i] = a->source[i] >= 0 ? f[a->source[i]] : d->q[-1 - a->source[i]];
+            msk_weights_gather(a->source, a->net->nin, f, d->q, in);
             v[iy * HEAT_POINTS + ix] = 1e3 * fabs(msk_mlp_geometry(a->net, in, R, NULL, NULL, NULL) - d->length[a->muscle]);
         }
     msk_data_destroy(d);

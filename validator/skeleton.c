@@ -128,8 +128,7 @@ static void geometry(run_ctx *g, const double *Y)
             g->v[i] = msk_path_velocity(m, g->d, i);
         } else {
             double x[MSK_MLP_MAX_IN];
-            for (int k = 0; k < nw->net->nin; k++)
-                x[k] = nw->source[k] >= 0 ? S->factors[nw->source[k]] : g->q[-1 - nw->source[k]];
+            msk_weights_gather(nw->source, nw->net->nin, S->factors, g->q, x);
             g->l[i] = msk_mlp_geometry(nw->net, x, R, NULL, NULL, NULL);
             double v = 0;
             for (int j = 0; j < mu->ncoord; j++) v -= R[j] * g->qdot[m->muscle_coords[mu->coord_adr + j]];

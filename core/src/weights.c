@@ -643,3 +643,40 @@ msk_mlp *msk_weights_load(const char *path, msk_weights_meta *meta, msk_error *e
     msk_h5_quiet_end(q);
     return n;
 }
+
+/* ---- network inputs of a muscle ---------------------------------------- */
+int msk_weights_inputs(const msk_model *m, int muscle, char (*names)[MSK_WEIGHTS_NAME_MAX], int *source)
+{
+    const msk_muscle *mu = &m->muscles[muscle];
+    int n = 0;
+    for (int b = 0; b < mu->nbody; b++)
+        for (int e = 0; e < 3; e++, n++) {
+            int body = m->muscle_bodies[mu->body_adr + b];
+            if (names) snprintf(names[n], MSK_WEIGHTS_NAME_MAX, "scale.%s.%c", MSK_NAME(m, m->bodies[body].name), "xyz"[e]);
+            if (source) source[n] = body * 3 + e;
+        }
+    for (int k = 0; k < mu->ncoord; k++, n++) {
+        int c = m->muscle_coords[mu->coord_adr + k];
+        if (names) snprintf(names[n], MSK_WEIGHTS_NAME_MAX, "%s", MSK_NAME(m, m->coords[c].name));
+        if (source) source[n] = -1 - c;
+    }
+    return n;
+}
+
+int msk_weights_match(const msk_model *m, int muscle, const msk_weights_meta *meta, int *source)
+{
+    const msk_muscle *mu = &m->muscles[muscle];
+    if (3 * mu->nbody + mu->ncoord != meta->nin || meta->nin > MSK_MLP_MAX_IN || meta->ncoord != mu->ncoord ||
+        strcmp(meta->muscle, MSK_NAME(m, mu->name)) != 0)
+        return 0;
+    static _Thread_local char names[MSK_MLP_MAX_IN][MSK_WEIGHTS_NAME_MAX];
+    msk_weights_inputs(m, muscle, names, source);
+    for (int i = 0; i < meta->nin; i++)
+        if (strcmp(names[i], meta->in_names[i]) != 0) return 0;
+    return 1;
+}
+
+void msk_weights_gather(const int *source, int n, const double *factors, const double *q, double *x)
+{
+    for (int i = 0; i < n; i++) x[i] = source[i] >= 0 ? factors[source[i]] : q[-1 - source[i]];
+}

@@ -6,6 +6,7 @@
 #include <stdint.h>
 #include "msk/error.h"
 #include "msk/mlp.h"
+#include "msk/model.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -47,6 +48,20 @@ int msk_weights_save(const char *path, const msk_mlp *n, const msk_weights_meta 
  * with the metadata, all numbers finite (msk_mlp_check). meta may be NULL.
  * Damaged or foreign files give one line naming the file and the object. */
 msk_mlp *msk_weights_load(const char *path, msk_weights_meta *meta, msk_error *err);
+
+/* Where a muscle's network inputs come from (spec 3b): the factors of its
+ * bodies (x, y, z each, bodies in model order) then its coordinates.
+ * source[i] = body * 3 + axis for a scale factor, -1 - k for coordinate k.
+ * Returns the number of inputs; names (if non-NULL) get scale.<body>.<axis>
+ * and the coordinate names. */
+int msk_weights_inputs(const msk_model *m, int muscle, char (*names)[MSK_WEIGHTS_NAME_MAX], int *source);
+
+/* 1 when meta belongs to the muscle and has exactly those inputs (then
+ * source is filled, MSK_MLP_MAX_IN entries at most), else 0. */
+int msk_weights_match(const msk_model *m, int muscle, const msk_weights_meta *meta, int *source);
+
+/* The network input vector from per-body factors (nbody x 3) and pose q. */
+void msk_weights_gather(const int *source, int n, const double *factors, const double *q, double *x);
 
 #ifdef __cplusplus
 }

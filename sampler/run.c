@@ -33,6 +33,7 @@
 #include "msk/osim.h"
 #include "msk/path.h"
 #include "msk/progress.h"
+#include "msk/ranks.h"
 #include "msk/rng.h"
 #include "msk/scale.h"
 #include "msk/sha256.h"
@@ -76,49 +77,6 @@ typedef struct run_state {
 } run_state;
 
 /* ---- MPI ------------------------------------------------------------------ */
-/* MPI is started only under a launcher that asks for more than one rank
- * (mpirun sets OMPI_COMM_WORLD_SIZE or PMI_SIZE), so a plain run never
- * initialises it. */
-static void mpi_start(run_state *s)
-{
-    s->rank = 0;
-    s->nrank = 1;
-#ifdef MSK_HAVE_MPI
-    const char *n = getenv("OMPI_COMM_WORLD_SIZE");
-    if (!n) n = getenv("PMI_SIZE");
-    if (!n || atoi(n) < 2) return;
-    int ready = 0;
-    MPI_Initialized(&ready);
-    if (!ready) MPI_Init(NULL, NULL);
-    MPI_Comm_rank(MPI_COMM_WORLD, &s->rank);
-    MPI_Comm_size(MPI_COMM_WORLD, &s->nrank);
-#endif
-}
-
-/* Barrier: the worst status of all ranks (MSK_OK only if every rank is OK). */
-static int mpi_status(const run_state *s, int status, msk_error *err)
-{
-#ifdef MSK_HAVE_MPI
-    if (s->nrank > 1) {
-        int worst = 0, mine = status != MSK_OK;
-        MPI_Allreduce(&mine, &worst, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
-        if (worst && !status) status = msk_error_set(err, "another MPI rank failed (its message is above)");
-    }
-#else
-    (void)s;
-    (void)err;
-#endif
-    return status;
-}
-
-static void mpi_stop(const run_state *s)
-{
-#ifdef MSK_HAVE_MPI
-    if (s->nrank > 1) MPI_Finalize();
-#else
-    (void)s;
-#endif
-}
 
 /* ---- samples per model --------------------------------------------------- */
 static int64_t model_start(const muscle_job *j, int64_t i)
@@ -745,11 +703,11 @@ int sampler_run(const run_options *o, msk_error *err)
     s.opt = o;
     chunk_work w;
     memset(&w, 0, sizeof w);
-    mpi_start(&s);
-    int status = mpi_status(&s, prepare(&s, err), err);
+    msk_ranks_start(&s.rank, &s.nrank);
+    int status = msk_ranks_agree(s.nrank, prepare(&s, err), err);
     if (!status && create_work(&s, &w)) status = msk_error_set(err, "out of memory");
     if (!status) status = compute_all(&s, &w, err);
-    status = mpi_status(&s, status, err); /* every part is written */
+    status = msk_ranks_agree(s.nrank, status, err); /* every part is written */
     if (!status && s.rank == 0) {
         status = assemble(&s, w.buffer, err);
         if (!status && remove_parts(s.parts_dir))
@@ -757,6 +715,6 @@ int sampler_run(const run_options *o, msk_error *err)
     }
     destroy_work(&s, &w);
     cleanup(&s);
-    mpi_stop(&s);
+    msk_ranks_stop(s.nrank);
     return status;
 }

@@ -33,6 +33,7 @@
 #include "msk/json.h"
 #include "msk/dataset.h"
 #include "msk/progress.h"
+#include "msk/ranks.h"
 #include "msk/sha256.h"
 #include "msk/weights.h"
 #include "train.h"
@@ -87,48 +88,6 @@ struct run_state {
 };
 
 /* ---- MPI ------------------------------------------------------------------ */
-/* Started only under a launcher asking for more than one rank, so a plain
- * run never initialises MPI. */
-static void mpi_start(run_state *s)
-{
-    s->rank = 0;
-    s->nrank = 1;
-#ifdef MSK_HAVE_MPI
-    const char *n = getenv("OMPI_COMM_WORLD_SIZE");
-    if (!n) n = getenv("PMI_SIZE");
-    if (!n || atoi(n) < 2) return;
-    int ready = 0;
-    MPI_Initialized(&ready);
-    if (!ready) MPI_Init(NULL, NULL);
-    MPI_Comm_rank(MPI_COMM_WORLD, &s->rank);
-    MPI_Comm_size(MPI_COMM_WORLD, &s->nrank);
-#endif
-}
-
-/* Barrier: MSK_OK only if every rank is OK. */
-static int mpi_status(const run_state *s, int status, msk_error *err)
-{
-#ifdef MSK_HAVE_MPI
-    if (s->nrank > 1) {
-        int worst = 0, mine = status != MSK_OK;
-        MPI_Allreduce(&mine, &worst, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
-        if (worst && !status) status = msk_error_set(err, "another MPI rank failed (its message is above)");
-    }
-#else
-    (void)s;
-    (void)err;
-#endif
-    return status;
-}
-
-static void mpi_stop(const run_state *s)
-{
-#ifdef MSK_HAVE_MPI
-    if (s->nrank > 1) MPI_Finalize();
-#else
-    (void)s;
-#endif
-}
 
 uint32_t trainer_muscle_stream(const char *name)
 {
@@ -517,7 +476,7 @@ static int train_all(run_state *s, msk_error *err)
             status = MSK_FAIL;
         }
     free(todo);
-    status = mpi_status(s, status, err); /* every rank's files are saved */
+    status = msk_ranks_agree(s->nrank, status, err); /* every rank's files are saved */
     /* Rank 0: the other ranks' networks, read back for the summary. */
     for (int k = 0; k < s->njob && !status && s->nrank > 1 && s->rank == 0; k++) {
         job *j = &s->jobs[k];
@@ -668,7 +627,7 @@ int trainer_run(const trainer_run_options *o, msk_error *err)
     s.o = o;
     s.start = msk_seconds();
     s.interval = isatty(STDERR_FILENO) ? REPORT_TTY : REPORT_LOG;
-    mpi_start(&s);
+    msk_ranks_start(&s.rank, &s.nrank);
 #ifdef _OPENMP
     s.threads = omp_get_max_threads();
 #else
@@ -683,11 +642,11 @@ int trainer_run(const trainer_run_options *o, msk_error *err)
     }
     if (!status) status = make_dirs(o->out_dir, err);
     if (!status) status = check_existing(&s, err);
-    status = mpi_status(&s, status, err);
+    status = msk_ranks_agree(s.nrank, status, err);
     if (!status) status = train_all(&s, err);
     if (s.rank != 0) { /* the summary is rank 0's */
         cleanup(&s);
-        mpi_stop(&s);
+        msk_ranks_stop(s.nrank);
         return status;
     }
     if (!status) status = add_kept(&s, err);
@@ -699,6 +658,6 @@ int trainer_run(const trainer_run_options *o, msk_error *err)
                 s.ntrain, s.nskipped, wall, s.njob, o->out_dir,
                 o->out_dir[0] && o->out_dir[strlen(o->out_dir) - 1] == '/' ? "" : "/");
     cleanup(&s);
-    mpi_stop(&s);
+    msk_ranks_stop(s.nrank);
     return status;
 }

@@ -8,7 +8,7 @@
  *   sampler run          -> DIR/data/NAME.h5
  *   trainer run          -> DIR/weights/NAME/
  *   validator run        -> DIR/reports/NAME/ (+ DIR/weights/NAME/vetted.json)
- *   optimizer capacity   -> DIR/reports/NAME/capacity/ (when the optimizer has it)
+ *   optimizer capacity   -> DIR/reports/NAME/capacity/
  *
  * NAME defaults to the model file's stem (with "_quick" appended for --quick,
  * so a quick job never touches the full job's files). After a stage succeeds
@@ -131,7 +131,7 @@ static int by_name(const void *a, const void *b)
 }
 
 /* SHA-256 of a directory's regular files: of the lines "NAME SHA256\n" in
- * name order, leaving out the names in `skip` (NULL-terminated) and
+ * name order, leaving out the names in `skip` (NULL-terminated), stamps and
  * temporary files. "none" when the directory does not exist or is empty. */
 static int dir_digest(const char *dir, const char *const *skip, char hex[65], msk_error *err)
 {
@@ -143,7 +143,10 @@ static int dir_digest(const char *dir, const char *const *skip, char hex[65], ms
     for (struct dirent *e; (e = readdir(d));) {
         const char *nm = e->d_name;
         size_t len = strlen(nm);
-        int skipped = nm[0] == '.' || (len > 4 && strcmp(nm + len - 4, ".tmp") == 0);
+        /* Stamps of later stages may sit inside an earlier stage's output
+           (reports/NAME/capacity.stamp): never part of a digest. */
+        int skipped = nm[0] == '.' || (len > 4 && strcmp(nm + len - 4, ".tmp") == 0) ||
+                      (len > 6 && strcmp(nm + len - 6, ".stamp") == 0);
         for (int i = 0; skip && skip[i] && !skipped; i++) skipped = strcmp(nm, skip[i]) == 0;
         char path[PATH_SIZE];
         snprintf(path, sizeof path, "%s/%s", dir, nm);
@@ -507,20 +510,17 @@ static int stage_validator(job *j, const char *weights_sha, msk_error *err)
     return write_stamp(j, s, err);
 }
 
-/* optimizer capacity, when the optimizer has that command. */
+/* optimizer capacity: the paper's five models (generic, uniform 0.85 and
+ * 1.15, sprint- and marathon-optimised segments); --quick: the generic
+ * model at 5 poses. */
 static int stage_optimizer(job *j, const char *weights_sha, msk_error *err)
 {
     stage *s = new_stage(j, "optimizer", "optimizer", "capacity", j->capacity);
-    arglist probe = {0};
-    arg_add(&probe, s->cmd.v[0]);
-    arg_add(&probe, "capacity");
-    arg_add(&probe, "--help");
-    int rc = spawn_wait(probe.v, 1);
-    arg_free(&probe);
-    if (rc != 0) {
-        s->status = "not available (optimizer has no 'capacity' command yet)";
-        fprintf(stderr, "morphosim: optimizer: skipped: `optimizer capacity` is not available yet\n");
-        return MSK_OK;
+    if (j->quick) {
+        arg_add(&s->cmd, "--poses");
+        arg_add(&s->cmd, "5");
+    } else {
+        arg_add(&s->cmd, "--paper");
     }
     arg_add(&s->cmd, "--model");
     arg_add(&s->cmd, j->model);
@@ -659,7 +659,7 @@ static const msk_cli_command commands[] = {
 
 static const char help[] =
     "\n"
-    "run: sampler run -> trainer run -> validator run -> optimizer capacity (when available),\n"
+    "run: sampler run -> trainer run -> validator run -> optimizer capacity,\n"
     "     the paper's defaults, into DIR/data/NAME.h5, DIR/weights/NAME/, DIR/reports/NAME/\n"
     "     (DIR: --work, default .; NAME: --name, default the model file's stem, plus _quick\n"
     "     with --quick). Each stage leaves OUTPUT.stamp (SHA-256 of its inputs and outputs);\n"

@@ -27,6 +27,18 @@
 
 #define MAX_MUSCLE_COORD MSK_MLP_MAX_IN
 
+void dynamics_collect_stats(void *mem, dynamics_solver_stats *st)
+{
+    long v;
+    CVodeGetNumSteps(mem, &v), st->steps = v;
+    CVodeGetNumRhsEvals(mem, &v), st->rhs = v;
+    if (CVodeGetNumLinRhsEvals(mem, &v) == CV_SUCCESS) st->rhs += v;
+    CVodeGetNumJacEvals(mem, &v), st->jac = v;
+    CVodeGetNumLinSolvSetups(mem, &v), st->lin_setups = v;
+    CVodeGetNumErrTestFails(mem, &v), st->err_fails = v;
+    CVodeGetNumNonlinSolvConvFails(mem, &v), st->conv_fails = v;
+}
+
 static double now_seconds(void)
 {
     struct timespec ts;
@@ -323,13 +335,7 @@ int dynamics_integrate(const dynamics_problem *p, dynamics_trace *o, msk_error *
         }
         record(&g, o, k, tk, Y);
     }
-    long v;
-    CVodeGetNumSteps(mem, &v), o->stats.steps = v;
-    CVodeGetNumRhsEvals(mem, &v), o->stats.rhs = v;
-    CVodeGetNumJacEvals(mem, &v), o->stats.jac = v;
-    CVodeGetNumLinSolvSetups(mem, &v), o->stats.lin_setups = v;
-    CVodeGetNumErrTestFails(mem, &v), o->stats.err_fails = v;
-    CVodeGetNumNonlinSolvConvFails(mem, &v), o->stats.conv_fails = v;
+    dynamics_collect_stats(mem, &o->stats);
     status = MSK_OK;
 done:
     o->stats.seconds = now_seconds() - t_start;

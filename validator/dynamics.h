@@ -84,6 +84,10 @@ typedef struct dynamics_solver_stats {
     double seconds;
 } dynamics_solver_stats;
 
+/* Counters of a finished CVODES run (cvode_mem), seconds left as they are;
+ * rhs includes the linear solver's right-hand-side evaluations. */
+void dynamics_collect_stats(void *cvode_mem, dynamics_solver_stats *st);
+
 typedef struct dynamics_trace {
     int nsample, nmuscle, ncoord;
     double *time;                    /* nsample                              */

@@ -324,14 +324,7 @@ static int integrate(const setup *S, int use_net, msk_simbody *sb, skeleton_run 
         }
         record(&g, o, k, Y);
     }
-    long v;
-    CVodeGetNumSteps(mem, &v), o->stats.steps = v;
-    CVodeGetNumRhsEvals(mem, &v), o->stats.rhs = v;
-    if (CVodeGetNumLinRhsEvals(mem, &v) == CV_SUCCESS) o->stats.rhs += v;
-    CVodeGetNumJacEvals(mem, &v), o->stats.jac = v;
-    CVodeGetNumLinSolvSetups(mem, &v), o->stats.lin_setups = v;
-    CVodeGetNumErrTestFails(mem, &v), o->stats.err_fails = v;
-    CVodeGetNumNonlinSolvConvFails(mem, &v), o->stats.conv_fails = v;
+    dynamics_collect_stats(mem, &o->stats);
     status = MSK_OK;
 done:
     o->stats.seconds = now_seconds() - t_start;

@@ -152,3 +152,15 @@ add_test(NAME optimizer_cli
          COMMAND ${BASH} ${CMAKE_CURRENT_SOURCE_DIR}/optimizer_cli.sh $<TARGET_FILE:optimizer>
                  $<TARGET_FILE:perturb_weights> ${CMAKE_SOURCE_DIR}/weights/Hamner_modified)
 set_tests_properties(optimizer_cli test_optimizer PROPERTIES ENVIRONMENT "MSK_SHARED=${MSK_SHARED}")
+
+# Sanitizer builds: suppress leaks inside libhdf5 (tests/lsan.supp), and do
+# not check leaks under mpirun, where OpenMPI's dlopen'ed components leak
+# from MPI_Init (their frames have no module to suppress by).
+if(MSK_SANITIZE)
+  get_property(msk_all_tests DIRECTORY PROPERTY TESTS)
+  set_property(TEST ${msk_all_tests} APPEND PROPERTY ENVIRONMENT
+               "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp:print_suppressions=0")
+  if(TEST mpi_equal)
+    set_property(TEST mpi_equal APPEND PROPERTY ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
+  endif()
+endif()

@@ -864,6 +864,16 @@ static void json_stats(FILE *f, const char *krms, const char *kmax, dynamics_sta
     msk_json_number(f, s.max);
 }
 
+/* ,{"model":M,"motion":K  -- the opening of one case's object. */
+static void json_case_head(FILE *f, int comma, const char *model, const char *motion)
+{
+    fputs(comma ? "," : "", f);
+    fputs("{\"model\":", f);
+    msk_json_string(f, model);
+    fputs(",\"motion\":", f);
+    msk_json_string(f, motion);
+}
+
 int dynamics_write_json(const dynamics_result *r, FILE *f)
 {
     const msk_model *g = r->generic;
@@ -951,11 +961,7 @@ int dynamics_write_json(const dynamics_result *r, FILE *f)
         for (int t = 0; t < r->nmodel; t++)
             for (int k = 0; k < r->nmotion; k++) {
                 const dynamics_case *cs = dynamics_get_case(r, t, k);
-                fputs(t || k ? "," : "", f);
-                fputs("{\"model\":", f);
-                msk_json_string(f, model_key[t]);
-                fputs(",\"motion\":", f);
-                msk_json_string(f, motion_label[k]);
+                json_case_head(f, t || k, model_key[t], motion_label[k]);
                 fputs(",\"f_iso\":", f);
                 msk_json_number(f, cs->f_iso[j]);
                 fputs(",\"lambda_ref\":", f);
@@ -985,11 +991,7 @@ int dynamics_write_json(const dynamics_result *r, FILE *f)
         for (int t = 0; t < r->nmodel; t++)
             for (int k = 0; k < r->nmotion; k++) {
                 const dynamics_case *cs = dynamics_get_case(r, t, k);
-                fputs(t || k ? "," : "", f);
-                fputs("{\"model\":", f);
-                msk_json_string(f, model_key[t]);
-                fputs(",\"motion\":", f);
-                msk_json_string(f, motion_label[k]);
+                json_case_head(f, t || k, model_key[t], motion_label[k]);
                 fputc(',', f);
                 json_stats(f, "rms_Nm", "max_Nm", cs->moment[q]);
                 fputc('}', f);

@@ -14,7 +14,8 @@ packages=(
     libopencv-dev                    # validator: plots
     libomp-dev clang                 # OpenMP under clang, libFuzzer targets
     valgrind
-    python3-numpy python3-torch      # trainer cross-checks
+    python3-numpy python3-torch      # trainer cross-checks (bench vs PyTorch)
+    python3-h5py                     # weights/README.md numpy snippet test
     libopenmpi-dev openmpi-bin       # mpirun -n N sampler run / trainer run
 )
 

@@ -34,6 +34,7 @@
 
 #include "msk/cli.h"
 #include "msk/progress.h"
+#include "msk/io.h"
 #include "msk/sha256.h"
 
 extern char **environ;
@@ -225,9 +226,11 @@ static char *stamp_text(const stage *s)
     used += (size_t)snprintf(b + used, size - used, "{\n  \"format\": \"morphosim-stamp\",\n  \"stage\": ");
     json_string(b, size, &used, s->name);
     used += (size_t)snprintf(b + used, size - used, ",\n  \"program_version\": \"%s\",\n  \"command\": [", MSK_VERSION);
+    /* Paths by their file names only: inputs are identified by their
+       SHA-256 below, so a job moved to another folder stays current. */
     for (int i = 0; i < s->cmd.n; i++) {
         used += (size_t)snprintf(b + used, size - used, "%s", i ? ", " : "");
-        json_string(b, size, &used, s->cmd.v[i]);
+        json_string(b, size, &used, msk_file_name(s->cmd.v[i]));
     }
     const pair *lists[2] = {s->inputs, s->outputs};
     int counts[2] = {s->ninput, s->noutput};

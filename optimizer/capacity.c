@@ -43,7 +43,9 @@ int cap_networks_load(cap_networks *n, const msk_model *g, const char *model_pat
     n->net = calloc((size_t)g->nmuscle, sizeof *n->net);
     n->source = calloc((size_t)g->nmuscle, sizeof *n->source);
     n->reason = calloc((size_t)g->nmuscle, sizeof *n->reason);
-    if (!n->net || !n->source || !n->reason) {
+    n->meta = calloc((size_t)g->nmuscle, sizeof *n->meta);
+    n->nextrapolated = calloc(1, sizeof *n->nextrapolated);
+    if (!n->net || !n->source || !n->reason || !n->meta || !n->nextrapolated) {
         vetted_free(&v);
         cap_networks_free(n);
         return msk_error_set(err, "out of memory");
@@ -74,14 +76,11 @@ int cap_networks_load(cap_networks *n, const msk_model *g, const char *model_pat
             msk_error_set(err, "out of memory");
             goto fail;
         }
+        n->meta[i] = meta;
         n->net[i] = msk_weights_load(file, meta, err);
-        if (!n->net[i]) {
-            free(meta);
-            goto fail;
-        }
+        if (!n->net[i]) goto fail;
         int nin = n->net[i]->nin;
         int same = msk_weights_match(g, i, meta, source) && nin == meta->nin;
-        free(meta);
         if (!same) {
             msk_error_set(err, "muscle %s: %s: the network's inputs differ from the muscle's bodies and coordinates",
                           name, file);
@@ -107,16 +106,30 @@ void cap_networks_free(cap_networks *n)
     for (int i = 0; i < n->nmuscle; i++) {
         if (n->net) msk_mlp_destroy(n->net[i]);
         if (n->source) free(n->source[i]);
+        if (n->meta) free(n->meta[i]);
     }
     free(n->net);
     free(n->source);
+    free(n->meta);
+    free(n->nextrapolated);
     free(n->reason);
     memset(n, 0, sizeof *n);
 }
 
-void cap_network_inputs(const cap_networks *n, int i, const double *f, const double *q, double *x)
+int cap_network_inputs(const cap_networks *n, int i, const double *f, const double *q, double *x, const char *what,
+                       msk_error *err)
 {
     msk_weights_gather(n->source[i], n->net[i]->nin, f, q, x);
+    int worst;
+    if (!msk_weights_outside(n->meta[i], x, &worst, NULL)) return MSK_OK;
+    if (n->allow_extrapolation) {
+        ++*n->nextrapolated;
+        return MSK_OK;
+    }
+    char text[512];
+    msk_weights_describe_input(n->meta[i], worst, x[worst], text, sizeof text);
+    return msk_error_set(err, "%s: muscle %s: %s, where its network was not trained (--allow-extrapolation uses it "
+                              "anyway)", what, n->meta[i]->muscle, text);
 }
 
 /* ---- the problem ------------------------------------------------------------ */
@@ -165,7 +178,7 @@ int cap_problem_setup(cap_problem *cp, const msk_model *g, const cap_networks *n
                 break;
             }
             double x[MSK_MLP_MAX_IN], R[MSK_MLP_MAX_IN];
-            cap_network_inputs(n, i, cm->factors, q, x);
+            if ((status = cap_network_inputs(n, i, cm->factors, q, x, cm->name, err))) break;
             cp->l_mt[j] = msk_mlp_geometry(n->net[i], x, R, NULL, NULL, NULL);
             const msk_muscle *mu = &g->muscles[i];
             for (int k = 0; k < mu->ncoord; k++)

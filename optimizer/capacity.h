@@ -24,6 +24,7 @@
 #include "msk/mlp.h"
 #include "msk/model.h"
 #include "msk/muscle.h"
+#include "msk/weights.h"
 #include "nlp.h"
 #include "vetted.h"
 
@@ -33,6 +34,9 @@ typedef struct cap_networks {
     msk_mlp **net;          /* nmuscle; NULL when not vetted                */
     int **source;           /* per muscle and input: body*3+axis, or -1-c  */
     char (*reason)[256];    /* why a muscle has no network                  */
+    msk_weights_meta **meta; /* nmuscle: of each network (its domain)       */
+    int allow_extrapolation; /* inputs outside a domain: warn, not refuse   */
+    long *nextrapolated;     /* network evaluations outside their domain    */
 } cap_networks;
 
 /* Reads DIR/vetted.json and loads every vetted network of the model's
@@ -44,8 +48,12 @@ int cap_networks_load(cap_networks *n, const msk_model *g, const char *model_pat
                       msk_error *err);
 void cap_networks_free(cap_networks *n);
 
-/* Network inputs of muscle i for factors f (nbody x 3) and pose q (ncoord). */
-void cap_network_inputs(const cap_networks *n, int i, const double *f, const double *q, double *x);
+/* Network inputs of muscle i for factors f (nbody x 3) and pose q (ncoord),
+ * checked against the network's training domain: outside it, an error
+ * naming the model (what), muscle, input, value and domain, unless
+ * n->allow_extrapolation (then counted in *n->nextrapolated). */
+int cap_network_inputs(const cap_networks *n, int i, const double *f, const double *q, double *x, const char *what,
+                       msk_error *err);
 
 /* ---- a scaled model and its muscle parameters (muscle_params.c) --------- */
 typedef struct cap_model {

@@ -27,11 +27,16 @@
 
 #define PI 3.14159265358979323846
 
-enum { OPT_MODEL, OPT_WEIGHTS, OPT_SCALES, OPT_VOLUMES, OPT_OUT, OPT_POSES, OPT_MUSCLE_PARAMETERS, OPT_PAPER, NOPT };
+enum {
+    OPT_MODEL, OPT_WEIGHTS, OPT_SCALES, OPT_VOLUMES, OPT_OUT, OPT_POSES, OPT_MUSCLE_PARAMETERS,
+    OPT_PAPER, OPT_ALLOW_EXTRAPOLATION, /* flags */
+    NOPT
+};
 #define BIT(o) MSK_CLI_BIT(o)
 
 static const char *const option_names[NOPT] = {
     "--model", "--weights", "--scales", "--volumes", "--out", "--poses", "--muscle-parameters", "--paper",
+    "--allow-extrapolation",
 };
 
 static const char *shared_dir(void)
@@ -105,6 +110,7 @@ static int run_capacity(const char *const *opt, msk_error *err)
                                    NULL, err))
         goto done;
     if (cap_networks_load(&nets, g, opt[OPT_MODEL], opt[OPT_WEIGHTS], err)) goto done;
+    nets.allow_extrapolation = opt[OPT_ALLOW_EXTRAPOLATION] != NULL;
     if (msk_plan_load(&plan, NULL, g, err)) goto done;
     have_plan = 1;
     if (opt[OPT_VOLUMES] && cap_read_volumes(g, opt[OPT_VOLUMES], c_m, err)) goto done;
@@ -303,6 +309,9 @@ static int run_capacity(const char *const *opt, msk_error *err)
     f = NULL;
 
     /* plots and the summary */
+    if (*nets.nextrapolated)
+        fprintf(stderr, "optimizer capacity: warning: %ld network evaluations outside their training domain "
+                        "(--allow-extrapolation)\n", *nets.nextrapolated);
     printf("models: %d, solves: %ld (%.3f s in Ipopt, %.2f ms each), not converged: %d, "
            "largest |Ipopt - closed form| / max(1, |closed form|): %.2e\n",
            nmodel, nsolve, total_seconds, nsolve ? 1e3 * total_seconds / (double)nsolve : 0.0, nfail, worst_oracle);
@@ -377,19 +386,20 @@ done:
 static const msk_cli_command commands[] = {
     {"capacity",
      "--model M.osim --weights weights/NAME/ [--scales S.tsv] [--volumes V.tsv] [--paper] [--poses 20] "
-     "[--muscle-parameters F.tsv] --out reports/NAME/capacity/",
+     "[--muscle-parameters F.tsv] [--allow-extrapolation] --out reports/NAME/capacity/",
      BIT(OPT_MODEL) | BIT(OPT_WEIGHTS) | BIT(OPT_SCALES) | BIT(OPT_VOLUMES) | BIT(OPT_OUT) | BIT(OPT_POSES) |
-         BIT(OPT_MUSCLE_PARAMETERS) | BIT(OPT_PAPER),
+         BIT(OPT_MUSCLE_PARAMETERS) | BIT(OPT_PAPER) | BIT(OPT_ALLOW_EXTRAPOLATION),
      BIT(OPT_MODEL) | BIT(OPT_WEIGHTS) | BIT(OPT_OUT), run_capacity},
 };
 
 int main(int argc, char **argv)
 {
     static const msk_cli cli = {
-        "optimizer", NOPT, option_names, BIT(OPT_PAPER), commands, 1,
+        "optimizer", NOPT, option_names, BIT(OPT_PAPER) | BIT(OPT_ALLOW_EXTRAPOLATION), commands, 1,
         "capacity: maximal isometric hip, knee and ankle moments (both directions, --poses poses across the "
         "sampling range) from the vetted networks (Ipopt), the reference geometry (Ipopt) and in closed form; "
         "--paper adds uniform 0.85 / 1.15 and the paper's sprint- and marathon-optimised segment factors "
-        "(from $MSK_SHARED/reference/paper-models)."};
+        "(from $MSK_SHARED/reference/paper-models). A model or pose outside a network's training domain is "
+        "refused, naming it, unless --allow-extrapolation.\n"};
     return msk_cli_main(&cli, argc, argv);
 }

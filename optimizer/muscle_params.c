@@ -83,8 +83,9 @@ int cap_model_build(cap_model *cm, const msk_model *g, const cap_networks *n, co
                                 &cm->volume[i], &cm->mass[i]);
         if (n && n->net[i]) {
             double x[MSK_MLP_MAX_IN], x1[MSK_MLP_MAX_IN];
-            cap_network_inputs(n, i, factors, qz, x);
-            cap_network_inputs(n, i, ones, qz, x1);
+            if ((status = cap_network_inputs(n, i, factors, qz, x, name, err)) ||
+                (status = cap_network_inputs(n, i, ones, qz, x1, "generic", err)))
+                goto done;
             cm->lambda_net[i] = msk_mlp_value(n->net[i], x) / msk_mlp_value(n->net[i], x1);
             msk_muscle_scale_params(&base, cm->lambda_net[i], cm->k_mass, cm->c_m[i], sigma[i], &cm->p_net[i],
                                     &cm->volume[i], &cm->mass[i]);

@@ -235,10 +235,10 @@ static int print_row(const eval_state *s, int r, FILE *out, msk_error *err)
     return MSK_OK;
 }
 
-static int setup(eval_state *s, const char *model_path, const char *generic_path,
+static int setup(eval_state *s, const char *model_path, const char *generic_path, const char *plan_path,
                  const char *input_path, const char *muscles, msk_error *err)
 {
-    s->model = sampler_read_model(model_path, generic_path, err);
+    s->model = sampler_read_model(model_path, generic_path, plan_path, err);
     if (!s->model)
         return MSK_FAIL;
     s->input = msk_tsv_read(input_path, err);
@@ -264,12 +264,12 @@ static int setup(eval_state *s, const char *model_path, const char *generic_path
     return select_muscles(s, muscles, err);
 }
 
-int sampler_eval(const char *model_path, const char *generic_path,
+int sampler_eval(const char *model_path, const char *generic_path, const char *plan_path,
                  const char *input_path, const char *muscles, FILE *out,
                  msk_error *err)
 {
     eval_state s = {0};
-    int status = setup(&s, model_path, generic_path, input_path, muscles, err);
+    int status = setup(&s, model_path, generic_path, plan_path, input_path, muscles, err);
     if (status == MSK_OK)
         print_header(&s, out);
     for (int r = 0; status == MSK_OK && r < s.input->nrow; r++) {

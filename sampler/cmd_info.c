@@ -103,10 +103,10 @@ static void print_muscles(FILE *out, const msk_model *m)
     }
 }
 
-int sampler_info(const char *model_path, const char *generic_path, FILE *out,
+int sampler_info(const char *model_path, const char *generic_path, const char *plan_path, FILE *out,
                  msk_error *err)
 {
-    msk_model *m = sampler_read_model(model_path, generic_path, err);
+    msk_model *m = sampler_read_model(model_path, generic_path, plan_path, err);
     if (!m)
         return MSK_FAIL;
     fprintf(out, "model\t%s\t%s\n", MSK_NAME(m, m->model_name), model_path);

@@ -1,11 +1,12 @@
 /* sampler - command line of the sampling stage.
  *
- *   sampler info  --model M.osim [--generic G.osim]
+ *   sampler info  --model M.osim [--generic G.osim] [--plan PLAN]
  *   sampler scale --model M.osim --scales S.tsv [--mass KG] --out scaled.osim
- *   sampler eval  --model M.osim --input IN.tsv [--muscles a,b,...] [--generic G.osim]
+ *   sampler eval  --model M.osim --input IN.tsv [--muscles a,b,...] [--generic G.osim] [--plan PLAN]
  *
  * --generic: take each muscle's coordinates and bodies from the generic model
- * (spec 3b) when M is a scaled model.
+ * (spec 3b) when M is a scaled model; --plan: by that plan's coordinate rule
+ * and ranges (data/README.md, "Plans"), as `sampler run --plan` does.
  *   sampler run   --model M.osim --out data/NAME.h5 [--models N] [--seed S]
  *                 [--threads N] [--muscles a,b,...] [--plan PLAN] [--resume] [--force]
  *   sampler export --data F.h5 --muscle NAME
@@ -41,7 +42,7 @@ enum { EXIT_ERROR = MSK_EXIT_ERROR, EXIT_USAGE = MSK_EXIT_USAGE };
 
 static int run_info(const char *const *opt, msk_error *err)
 {
-    return sampler_info(opt[OPT_MODEL], opt[OPT_GENERIC], stdout, err) ? EXIT_ERROR : 0;
+    return sampler_info(opt[OPT_MODEL], opt[OPT_GENERIC], opt[OPT_PLAN], stdout, err) ? EXIT_ERROR : 0;
 }
 
 static int run_scale(const char *const *opt, msk_error *err)
@@ -59,7 +60,7 @@ static int run_scale(const char *const *opt, msk_error *err)
 
 static int run_eval(const char *const *opt, msk_error *err)
 {
-    return sampler_eval(opt[OPT_MODEL], opt[OPT_GENERIC], opt[OPT_INPUT],
+    return sampler_eval(opt[OPT_MODEL], opt[OPT_GENERIC], opt[OPT_PLAN], opt[OPT_INPUT],
                         opt[OPT_MUSCLES], stdout, err) ? EXIT_ERROR : 0;
 }
 
@@ -95,13 +96,13 @@ static int run_export(const char *const *opt, msk_error *err)
 }
 
 static const msk_cli_command commands[] = {
-    {"info", "--model M.osim [--generic G.osim]", BIT(OPT_MODEL) | BIT(OPT_GENERIC),
+    {"info", "--model M.osim [--generic G.osim] [--plan PLAN]", BIT(OPT_MODEL) | BIT(OPT_GENERIC) | BIT(OPT_PLAN),
      BIT(OPT_MODEL), run_info},
     {"scale", "--model M.osim --scales S.tsv [--mass KG] --out scaled.osim",
      BIT(OPT_MODEL) | BIT(OPT_SCALES) | BIT(OPT_MASS) | BIT(OPT_OUT),
      BIT(OPT_MODEL) | BIT(OPT_SCALES) | BIT(OPT_OUT), run_scale},
-    {"eval", "--model M.osim --input IN.tsv [--muscles a,b,...] [--generic G.osim]",
-     BIT(OPT_MODEL) | BIT(OPT_INPUT) | BIT(OPT_MUSCLES) | BIT(OPT_GENERIC),
+    {"eval", "--model M.osim --input IN.tsv [--muscles a,b,...] [--generic G.osim] [--plan PLAN]",
+     BIT(OPT_MODEL) | BIT(OPT_INPUT) | BIT(OPT_MUSCLES) | BIT(OPT_GENERIC) | BIT(OPT_PLAN),
      BIT(OPT_MODEL) | BIT(OPT_INPUT), run_eval},
     {"run",
      "--model M.osim --out data/NAME.h5 [--models N] [--seed S] [--threads N] [--muscles a,b,...] "

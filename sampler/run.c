@@ -29,6 +29,7 @@
 #endif
 
 #include "msk/dataset.h"
+#include "msk/io.h"
 #include "msk/kinematics.h"
 #include "msk/osim.h"
 #include "msk/path.h"
@@ -501,7 +502,7 @@ static msk_dataset *create_dataset(const run_state *s, const char *path, msk_err
     const char **bodies = malloc(sizeof *bodies * (size_t)m->nbody);
     if (!bodies) { msk_error_set(err, "out of memory"); return NULL; }
     for (int b = 0; b < m->nbody; b++) bodies[b] = MSK_NAME(m, m->bodies[b].name);
-    msk_dataset_header h = {MSK_VERSION, s->opt->model_path, s->sha, s->plan.text, s->opt->seed,
+    msk_dataset_header h = {MSK_VERSION, msk_file_name(s->opt->model_path), s->sha, s->plan.text, s->opt->seed,
                             s->plan.nmodel, s->plan.ngroup, (const char *const *)s->plan.group_names,
                             m->nbody, bodies, s->plan.body_group, s->factors};
     msk_dataset *ds = msk_dataset_create(path, &h, err);
@@ -526,6 +527,23 @@ static int gather_default_lengths(const run_state *s, double *buf, double *lengt
     return MSK_OK;
 }
 
+/* The range each input of a job is drawn from: the plan's factor range for
+ * a body in a group (1 for an unscaled body), the coordinate's pose range. */
+static void job_domain(const run_state *s, const muscle_job *j, double *lo, double *hi)
+{
+    int i = 0;
+    for (int b = 0; b < j->nbody; b++)
+        for (int e = 0; e < 3; e++, i++) {
+            int scaled = s->plan.body_group[j->bodies[b]] >= 0;
+            lo[i] = scaled ? s->plan.factor_lo : 1.0;
+            hi[i] = scaled ? s->plan.factor_hi : 1.0;
+        }
+    for (int k = 0; k < j->ncoord; k++, i++) {
+        lo[i] = j->lo[k];
+        hi[i] = j->hi[k];
+    }
+}
+
 static int add_muscles(const run_state *s, msk_dataset *ds, double *buf, msk_error *err)
 {
     double *lengths = malloc(sizeof *lengths * (size_t)s->plan.nmodel * (size_t)s->njob);
@@ -533,11 +551,18 @@ static int add_muscles(const run_state *s, msk_dataset *ds, double *buf, msk_err
     int status = gather_default_lengths(s, buf, lengths, err);
     for (int k = 0; k < s->njob && !status; k++) {
         const muscle_job *j = &s->jobs[k];
+        double *lo = malloc(sizeof *lo * 2 * (size_t)j->nin), *hi = lo + j->nin;
+        if (!lo) {
+            status = msk_error_set(err, "out of memory");
+            break;
+        }
+        job_domain(s, j, lo, hi);
         msk_dataset_muscle mu = {MSK_NAME(s->model, s->model->muscles[j->muscle].name), j->nsample, j->nin,
                                  j->nout, (const char *const *)j->names, (const char *const *)j->units,
                                  (const char *const *)(j->names + j->nin),
-                                 lengths + (size_t)k * s->plan.nmodel};
+                                 lengths + (size_t)k * s->plan.nmodel, lo, hi};
         if (msk_dataset_add_muscle(ds, &mu, err) < 0) status = MSK_FAIL;
+        free(lo);
     }
     free(lengths);
     return status;
@@ -662,6 +687,7 @@ static int prepare(run_state *s, msk_error *err)
     if (!(s->model = msk_osim_read(o->model_path, err))) return MSK_FAIL;
     if (msk_sha256_file(o->model_path, s->sha, err)) return MSK_FAIL;
     if (msk_plan_load(&s->plan, o->plan_path, s->model, err)) return MSK_FAIL;
+    if (msk_plan_topology(&s->plan, s->model, err)) return MSK_FAIL;
     if (o->nmodel > 0 && msk_plan_set_models(&s->plan, s->model, o->nmodel, err)) return MSK_FAIL;
     if (select_muscles(s, err) || draw_factors(s, err)) return MSK_FAIL;
     choose_chunks(s);

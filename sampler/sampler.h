@@ -9,12 +9,14 @@
 
 /* Reads model_path; with generic_path non-NULL its muscles take their
  * coordinates and bodies from that (generic) model, as spec 3b defines them,
- * instead of from the file's own moment arms (which differ once scaled). */
-msk_model *sampler_read_model(const char *model_path, const char *generic_path,
+ * instead of from the file's own moment arms (which differ once scaled);
+ * with plan_path non-NULL by that plan's coordinate rule and ranges (as
+ * `sampler run --plan` samples them) instead of the built-in plan's. */
+msk_model *sampler_read_model(const char *model_path, const char *generic_path, const char *plan_path,
                               msk_error *err);
 
 /* Bodies, coordinates and muscles of a model, as tab-separated sections. */
-int sampler_info(const char *model_path, const char *generic_path, FILE *out,
+int sampler_info(const char *model_path, const char *generic_path, const char *plan_path, FILE *out,
                  msk_error *err);
 
 /* Scales a model by a `body x y z` table; target_mass <= 0 keeps the segment
@@ -26,7 +28,7 @@ int sampler_scale(const char *model_path, const char *scales_path,
 /* Lengths and moment arms for every row of input_path (coordinates and
  * scale.<body>.x|y|z columns). muscles: comma-separated names, or NULL for
  * all muscles in model order. */
-int sampler_eval(const char *model_path, const char *generic_path,
+int sampler_eval(const char *model_path, const char *generic_path, const char *plan_path,
                  const char *input_path, const char *muscles, FILE *out,
                  msk_error *err);
 

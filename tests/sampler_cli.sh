@@ -42,15 +42,25 @@ expect 1 "garbage.osim" "$sampler" info --model "$tmp/garbage.osim"
 # ---- info ----------------------------------------------------------------
 expect 0 "" "$sampler" info --model "$model"
 cp "$tmp/out" "$tmp/info.txt"
-# 262 tree-path pairs less add_mag2_r/_l hip_rotation (|r| < 1e-4 m at the
-# default pose; the reference data's add_mag2_l has no hip_rotation column
-# either). opensim-geometry.md 3b says "262 remain", which counts both.
-grep -Eq $'^counts\t.*\tcoordinates\t31\tmuscles\t92\tmuscle_coordinates\t260\t' "$tmp/info.txt" ||
+# The default rule keeps a tree-path coordinate whose moment arm exceeds
+# 1e-4 m anywhere in the running ranges: all 262 pairs, add_mag2_r/_l
+# hip_rotation included (1.6e-5 m at the default pose, up to 6 mm elsewhere).
+grep -Eq $'^counts\t.*\tcoordinates\t31\tmuscles\t92\tmuscle_coordinates\t262\t' "$tmp/info.txt" ||
     fail "info counts line: $(grep '^counts' "$tmp/info.txt")"
 grep -Eq $'^vas_med_l\t[^\t]+\t[^\t]+\t[^\t]+\t[^\t]+\t[0-9]+\tknee_angle_l\tfemur_l,tibia_l$' "$tmp/info.txt" ||
     fail "info vas_med_l row: $(grep '^vas_med_l' "$tmp/info.txt")"
-grep -Eq $'^add_mag2_l\t([^\t]+\t){5}hip_flexion_l,hip_adduction_l\tpelvis,femur_l$' "$tmp/info.txt" ||
+grep -Eq $'^add_mag2_l\t([^\t]+\t){5}hip_flexion_l,hip_adduction_l,hip_rotation_l\tpelvis,femur_l$' "$tmp/info.txt" ||
     fail "info add_mag2_l row: $(grep '^add_mag2_l' "$tmp/info.txt")"
+# The paper's rule (moment arm > 1e-4 m at the default pose): 260 pairs, the
+# reference data's columns (add_mag2_l has no hip_rotation column).
+paper_plan=$(dirname "$0")/../sampler/plans/paper-coordinate-rule.plan
+expect 0 "" "$sampler" info --model "$model" --plan "$paper_plan"
+grep -Eq $'^counts\t.*\tmuscle_coordinates\t260\t' "$tmp/out" ||
+    fail "info --plan paper rule counts: $(grep '^counts' "$tmp/out")"
+grep -Eq $'^add_mag2_l\t([^\t]+\t){5}hip_flexion_l,hip_adduction_l\tpelvis,femur_l$' "$tmp/out" ||
+    fail "info --plan paper rule add_mag2_l row: $(grep '^add_mag2_l' "$tmp/out")"
+printf 'coordinate_rule sometimes\n' >"$tmp/bad_rule.plan"
+expect 1 "bad_rule.plan:1" "$sampler" info --model "$model" --plan "$tmp/bad_rule.plan"
 grep -Eq $'^knee_angle_l\t[^\t]+\trad\t' "$tmp/info.txt" || fail "info knee_angle_l row"
 grep -Eq $'^pelvis_tx\t[^\t]+\tm\t' "$tmp/info.txt" || fail "info pelvis_tx row"
 
@@ -65,10 +75,10 @@ header_cols=$(head -1 "$tmp/out" | awk -F'\t' '{print NF}')
 row_cols=$(tail -1 "$tmp/out" | awk -F'\t' '{print NF}')
 [[ $header_cols == "$row_cols" ]] || fail "eval: header has $header_cols columns, row $row_cols"
 
-# all muscles, model order: 92 lengths + 260 moment arms
+# all muscles, model order: 92 lengths + 262 moment arms
 expect 0 "" ev --input "$tmp/in.tsv"
-[[ $(head -1 "$tmp/out" | awk -F'\t' '{print NF}') == 352 ]] ||
-    fail "eval all muscles: $(head -1 "$tmp/out" | awk -F'\t' '{print NF}') columns, expected 352"
+[[ $(head -1 "$tmp/out" | awk -F'\t' '{print NF}') == 354 ]] ||
+    fail "eval all muscles: $(head -1 "$tmp/out" | awk -F'\t' '{print NF}') columns, expected 354"
 
 # a missing coordinate takes its default, a missing factor is 1
 default=$(awk -F'\t' '$1 == "knee_angle_l" {print $6}' "$tmp/info.txt")

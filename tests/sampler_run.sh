@@ -31,6 +31,18 @@ cmp "$tmp/a.h5" "$tmp/c.h5" || fail "chunking changes the bytes"
 seed=8 run --threads 2 --out "$tmp/other_seed.h5" 2>/dev/null
 cmp -s "$tmp/a.h5" "$tmp/other_seed.h5" && fail "another seed gives the same file"
 
+# ---- identity by content: the model's path string is not recorded ---------
+# The same model file reached by other path strings (a copy in another
+# folder, a relative path with ..) gives the same bytes; the file records
+# its name and SHA-256 only.
+mkdir -p "$tmp/elsewhere/deeper"
+cp "$model" "$tmp/elsewhere/deeper/"
+"$sampler" run --model "$tmp/elsewhere/deeper/../deeper/$(basename "$model")" --plan "$tmp/plan.txt" --models 12 \
+    --seed 7 --muscles $muscles --out "$tmp/elsewhere/a.h5" 2>/dev/null
+cmp "$tmp/a.h5" "$tmp/elsewhere/a.h5" || fail "another path string to the same model changes the bytes"
+[[ $(sha256sum <"$tmp/a.h5") == $(sha256sum <"$tmp/elsewhere/a.h5") ]] || fail "another path, another SHA-256"
+h5dump -a model_file "$tmp/a.h5" | grep -q "\"$(basename "$model")\"" || fail "model_file is not the file name"
+
 # ---- killed midway, then resumed ------------------------------------------
 set +e
 MSK_SAMPLER_KILL_AFTER=1 MSK_SAMPLER_CHUNK_MODELS=5 run --out "$tmp/k.h5" 2>/dev/null

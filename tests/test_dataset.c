@@ -40,6 +40,8 @@ static const char *const vas_out[] = {"vas_med_l.length",
                                       "vas_med_l.moment_arm.knee_angle_l"};
 static const char *const glut_in[] = {"scale.pelvis.x", "hip_flexion_l", "pelvis_tx"};
 static const char *const glut_units[] = {"1", "rad", "m"};
+static const double vas_lo[] = {0.8, 0.8, 0.8, -2.0}, vas_hi[] = {1.2, 1.2, 1.2, 0.2};
+static const double glut_lo[] = {0.8, -0.5, -1.0}, glut_hi[] = {1.2, 1.2, 1.0};
 static const char *const glut_out[] = {"glut_max1_l.length",
                                        "glut_max1_l.moment_arm.hip_flexion_l",
                                        "glut_max1_l.moment_arm.hip_adduction_l"};
@@ -62,9 +64,9 @@ static void make_content(content *c)
     for (int i = 0; i < NMODEL * 3 * NGROUP; i++)
         c->factors[i] = 0.8 + 0.4 * i / (NMODEL * 3.0 * NGROUP);
     c->mu[0] = (msk_dataset_muscle){"vas_med_l", 7, 4, 2, vas_in, vas_units, vas_out,
-                                    c->length[0]};
+                                    c->length[0], vas_lo, vas_hi};
     c->mu[1] = (msk_dataset_muscle){"glut_max1_l", 5, 3, 3, glut_in, glut_units,
-                                    glut_out, c->length[1]};
+                                    glut_out, c->length[1], glut_lo, glut_hi};
     for (int m = 0; m < 2; m++) {
         const msk_dataset_muscle *mu = &c->mu[m];
         for (int k = 0; k < NMODEL; k++)
@@ -102,10 +104,11 @@ static msk_dataset_header make_header(const content *c)
 }
 
 /* Writes the content; every muscle in two row blocks, the later block first. */
-static int write_file(const char *path, const content *c)
+static int write_file_as(const char *path, const content *c, const char *model_file)
 {
     msk_error err;
     msk_dataset_header h = make_header(c);
+    if (model_file) h.model_file = model_file;
     msk_dataset *ds = msk_dataset_create(path, &h, &err);
     if (!ds) {
         fprintf(stderr, "FAIL create: %s\n", err.message);
@@ -151,6 +154,11 @@ static int write_file(const char *path, const content *c)
     int rc = msk_dataset_close(ds, &err);
     TEST_CHECK(rc == MSK_OK, "close: %s", err.message);
     return rc == MSK_OK;
+}
+
+static int write_file(const char *path, const content *c)
+{
+    return write_file_as(path, c, NULL);
 }
 
 /* ---- reading back ------------------------------------------------------- */
@@ -224,6 +232,9 @@ static void check_file(const char *path, const content *c)
         for (int k = 0; k < NMODEL; k++)
             TEST_CHECK(mu->default_length[k] == want->default_length[k],
                        "%s default_length %d: %.17g", mu->name, k, mu->default_length[k]);
+        for (int k = 0; k < mu->nin; k++)
+            TEST_CHECK(mu->domain_lo[k] == want->domain_lo[k] && mu->domain_hi[k] == want->domain_hi[k],
+                       "%s domain %d: [%.17g, %.17g]", mu->name, k, mu->domain_lo[k], mu->domain_hi[k]);
 
         /* Whole table in one read, then a middle block with one buffer. */
         size_t nin = (size_t)(mu->nsample * mu->nin), nout = (size_t)(mu->nsample * mu->nout);
@@ -254,6 +265,49 @@ static void check_file(const char *path, const content *c)
         free(model);
     }
     msk_dataset_close_read(ds);
+}
+
+/* ---- the identity of samples ------------------------------------------- */
+static void samples_digests(const char *path, char hex[2][65])
+{
+    msk_error err;
+    msk_dataset *ds = msk_dataset_open(path, &err);
+    TEST_CHECK(ds != NULL, "open %s: %s", path, err.message);
+    for (int i = 0; i < 2; i++) {
+        hex[i][0] = '\0';
+        if (ds) TEST_CHECK(msk_dataset_samples_sha256(ds, i, hex[i], &err) == MSK_OK, "samples_sha256: %s", err.message);
+    }
+    if (ds) msk_dataset_close_read(ds);
+}
+
+/* The same samples under another header give the same digests; one changed
+ * output or domain bound another. */
+static void samples_identity(content *c)
+{
+    char a[4200], b[4200], ha[2][65], hb[2][65];
+    tmp_path(a, sizeof a, "id_a.h5");
+    tmp_path(b, sizeof b, "id_b.h5");
+    if (!write_file_as(a, c, "Hamner_modified.osim") || !write_file_as(b, c, "another_name.osim")) return;
+    samples_digests(a, ha);
+    samples_digests(b, hb);
+    for (int i = 0; i < 2; i++) TEST_CHECK(strcmp(ha[i], hb[i]) == 0, "muscle %d: digest depends on the header", i);
+    TEST_CHECK(strcmp(ha[0], ha[1]) != 0, "two muscles, one digest");
+    c->outputs[0][3] = nextafter(c->outputs[0][3], INFINITY); /* vas_med_l: index 1 in name order */
+    if (write_file_as(b, c, "Hamner_modified.osim")) {
+        samples_digests(b, hb);
+        TEST_CHECK(strcmp(ha[0], hb[0]) == 0, "glut_max1_l changed with vas_med_l's rows");
+        TEST_CHECK(strcmp(ha[1], hb[1]) != 0, "one ulp in an output left the digest unchanged");
+    }
+    c->outputs[0][3] = nextafter(c->outputs[0][3], -INFINITY);
+    double lo = c->mu[1].domain_lo[0];
+    double changed[3] = {lo - 0.1, glut_lo[1], glut_lo[2]};
+    c->mu[1].domain_lo = changed;
+    if (write_file_as(b, c, "Hamner_modified.osim")) {
+        samples_digests(b, hb);
+        TEST_CHECK(strcmp(ha[0], hb[0]) != 0, "a domain bound left the digest unchanged");
+    }
+    c->mu[1].domain_lo = glut_lo;
+    printf("  samples digest: same under another model_file, changed by one ulp of one output\n");
 }
 
 /* ---- files -------------------------------------------------------------- */
@@ -511,10 +565,11 @@ static void damaged_files(const char *good)
     H5Fclose(f);
     expect_refused(path, "format", "foreign format (vlen)");
 
-    tmp_path(path, sizeof path, "version2.h5");
+    /* version 1 files (no input domains) are refused */
+    tmp_path(path, sizeof path, "version1.h5");
     f = reopen_copy(good, path);
     H5Adelete(f, "format_version");
-    int32_t two = 2;
+    int32_t two = MSK_DATASET_FORMAT_VERSION - 1;
     space = H5Screate(H5S_SCALAR);
     hid_t a = H5Acreate2(f, "format_version", H5T_STD_I32LE, space, H5P_DEFAULT,
                          H5P_DEFAULT);
@@ -522,7 +577,7 @@ static void damaged_files(const char *good)
     H5Aclose(a);
     H5Sclose(space);
     H5Fclose(f);
-    expect_refused(path, "format_version 2 not supported", "format_version 2");
+    expect_refused(path, "format_version 1 not supported", "format_version 1");
 
     tmp_path(path, sizeof path, "no_model.h5");
     f = reopen_copy(good, path);
@@ -677,7 +732,8 @@ static void edge_sizes(void)
                             .body_group = groups_of_bodies};
     double length = 0.25;
     const char *in[] = {"knee_angle_l"}, *units[] = {"rad"}, *out[] = {"x.length"};
-    msk_dataset_muscle mu = {"x", 0, 1, 1, in, units, out, &length};
+    double lo = -1.0, hi = 1.0;
+    msk_dataset_muscle mu = {"x", 0, 1, 1, in, units, out, &length, &lo, &hi};
     msk_error err;
     msk_dataset *ds = msk_dataset_create(path, &h, &err);
     TEST_CHECK(ds != NULL, "edge create: %s", err.message);
@@ -767,6 +823,7 @@ int main(void)
     printf("  %-28s %s\n", "missing directory", err.message);
 
     edge_sizes();
+    samples_identity(&c);
     full_disk_test();
 
     free_content(&c);

@@ -102,10 +102,16 @@ static void make_meta(msk_weights_meta *m, const msk_mlp *n, test_rng *rng)
         memset(m->in_names[nbody], 'q', MSK_WEIGHTS_NAME_MAX - 1);
     snprintf(m->program_version, sizeof m->program_version, "0.1.0");
     memset(m->dataset_file, 'd', sizeof m->dataset_file - 1);  /* longest allowed */
-    memcpy(m->dataset_file, "data/", 5);
+    memcpy(m->dataset_file, "data_", 5);
+    snprintf(m->model_file, sizeof m->model_file, "Hamner_modified.osim");
     for (int i = 0; i < 64; i++) {
         m->dataset_sha256[i] = "0123456789abcdef"[(i * 7) % 16];
+        m->samples_sha256[i] = "0123456789abcdef"[(i * 11 + 1) % 16];
         m->model_sha256[i] = "0123456789abcdef"[(i * 5 + 3) % 16];
+    }
+    for (int i = 0; i < n->nin; i++) {
+        m->domain_lo[i] = test_uniform(rng, -1, 0.5);
+        m->domain_hi[i] = m->domain_lo[i] + test_uniform(rng, 0, 2);
     }
     m->seed = 0xfedcba9876543210ULL;  /* above 2^63 */
     m->epochs = 400;
@@ -165,6 +171,10 @@ static void compare_meta(const msk_weights_meta *a, const msk_weights_meta *b, c
     TEST_CHECK(strcmp(a->dataset_file, b->dataset_file) == 0, "%s: dataset_file", what);
     TEST_CHECK(strcmp(a->dataset_sha256, b->dataset_sha256) == 0, "%s: dataset_sha256", what);
     TEST_CHECK(strcmp(a->model_sha256, b->model_sha256) == 0, "%s: model_sha256", what);
+    TEST_CHECK(strcmp(a->samples_sha256, b->samples_sha256) == 0, "%s: samples_sha256", what);
+    TEST_CHECK(strcmp(a->model_file, b->model_file) == 0, "%s: model_file", what);
+    TEST_CHECK(SAME_BITS(a->domain_lo, b->domain_lo, a->nin) && SAME_BITS(a->domain_hi, b->domain_hi, a->nin),
+               "%s: domain", what);
     TEST_CHECK(a->seed == b->seed, "%s: seed %llu", what, (unsigned long long)b->seed);
     TEST_CHECK(a->epochs == b->epochs && a->batch == b->batch &&
                    a->best_epoch == b->best_epoch && a->nval_models == b->nval_models,
@@ -549,6 +559,39 @@ static void full_disk_test(const msk_mlp *n, const msk_weights_meta *meta)
 
 /* ---- main --------------------------------------------------------------- */
 
+/* msk_weights_outside: the count of inputs outside and the worst one,
+ * relative to its domain's width; bounds themselves are inside. */
+static void domain_check(void)
+{
+    msk_weights_meta *m = calloc(1, sizeof *m);
+    m->nin = 3;
+    snprintf(m->in_names[0], MSK_WEIGHTS_NAME_MAX, "scale.femur_l.x");
+    snprintf(m->in_names[1], MSK_WEIGHTS_NAME_MAX, "scale.femur_l.y");
+    snprintf(m->in_names[2], MSK_WEIGHTS_NAME_MAX, "knee_angle_l");
+    double lo[3] = {0.8, 0.8, -2.0}, hi[3] = {1.2, 1.2, 0.2};
+    memcpy(m->domain_lo, lo, sizeof lo);
+    memcpy(m->domain_hi, hi, sizeof hi);
+    int worst = -1;
+    double by = -1;
+    double edge[3] = {0.8, 1.2, 0.2};
+    TEST_CHECK(msk_weights_outside(m, edge, &worst, &by) == 0, "the domain's bounds are outside");
+    double x[3] = {1.3, 0.7, 0.0};  /* 0.1 / 0.4 each: the first is the worst (first of equals) */
+    TEST_CHECK(msk_weights_outside(m, x, &worst, &by) == 2 && worst == 0 && fabs(by - 0.1) < 1e-12,
+               "two outside: count, worst %d, by %g", worst, by);
+    x[2] = 0.2 + 0.9;  /* 0.9 / 2.2 of its width: now the worst */
+    TEST_CHECK(msk_weights_outside(m, x, &worst, &by) == 3 && worst == 2 && fabs(by - 0.9) < 1e-12,
+               "three outside: worst %d, by %g", worst, by);
+    double nan_x[3] = {1.0, NAN, 0.0};
+    TEST_CHECK(msk_weights_outside(m, nan_x, &worst, NULL) == 1 && worst == 1, "NaN counted inside");
+    char text[256];
+    double femur[3] = {3.0, 1.0, 0.0};
+    msk_weights_outside(m, femur, &worst, NULL);
+    msk_weights_describe_input(m, worst, femur[worst], text, sizeof text);
+    TEST_CHECK(strcmp(text, "scale.femur_l.x = 3 outside its domain [0.8, 1.2]") == 0, "described as '%s'", text);
+    printf("  domain check               %s\n", text);
+    free(m);
+}
+
 int main(void)
 {
     const char *tmpdir = getenv("TMPDIR");
@@ -567,6 +610,7 @@ int main(void)
     tmp_path(a, sizeof a, "a.h5");
     tmp_path(b, sizeof b, "b.h5");
     round_trip(a, n, meta, "7-12-9, 3 coordinates");
+    domain_check();
 
     /* Other shapes: the largest input count, no coordinates, one neuron. */
     {
@@ -631,9 +675,9 @@ int main(void)
     expect_refused("HDF5 without 'format'", bad, "no 'format' attribute", NULL);
     free(ba);
 
-    tmp_path(bad, sizeof bad, "version2.h5");
-    TEST_CHECK(replace_attribute(a, bad, "format_version", NULL, 2, 0), "cannot edit %s", bad);
-    expect_refused("format_version 2", bad, "format_version 2", NULL);
+    tmp_path(bad, sizeof bad, "version1.h5");  /* before training domains were recorded */
+    TEST_CHECK(replace_attribute(a, bad, "format_version", NULL, 1, 0), "cannot edit %s", bad);
+    expect_refused("format_version 1", bad, "format_version 1", NULL);
     tmp_path(bad, sizeof bad, "relu.h5");
     TEST_CHECK(replace_attribute(a, bad, "activation", "relu", 0, 0), "cannot edit %s", bad);
     expect_refused("activation relu", bad, "activation", "relu");
@@ -711,7 +755,7 @@ int main(void)
     expect_refused("65 input names", bad, "/input_names", "65 names");
     tmp_path(bad, sizeof bad, "seven_names.h5");
     TEST_CHECK(replace_input_names(a, bad, NIN - 1, "a"), "cannot edit %s", bad);
-    expect_refused("6 input names for 7", bad, "/in_mean", "shape");
+    expect_refused("6 input names for 7", bad, "/domain_lo", "shape");
 
     /* ---- refused saves: nothing left behind ---- */
     tmp_path(bad, sizeof bad, "no_such_dir/x.h5");

@@ -144,6 +144,19 @@ printf 'knee_angle_l\n0x\n' >"$tmp/c.tsv"
 expect 1 "c\.tsv:2" ev --input "$tmp/c.tsv"
 expect 1 "nope\.h5" "$trainer" eval --weights "$tmp/w1" --input "$tmp/a.tsv" --muscles vas_med_l,nope
 expect 1 "listed twice" "$trainer" eval --weights "$tmp/w1" --input "$tmp/a.tsv" --muscles vas_med_l,vas_med_l
+# The training domain (scale factors U(0.8, 1.2), knee_angle_l in [-120, 10]
+# deg): rows outside are evaluated but counted with the worst input; --strict
+# makes that an error.
+printf 'scale.femur_l.x\tknee_angle_l\n1.1\t-1\n3.0\t-1\n1.0\t0.5\n' >"$tmp/dom.tsv"
+expect 0 "" ev --input "$tmp/dom.tsv"
+[[ $(wc -l <"$tmp/out") == 4 ]] || fail "eval outside the domain: $(wc -l <"$tmp/out") lines, expected 4"
+grep -Eq "dom\.tsv: 2 of 3 rows lie outside the networks' training domain; worst: line 3, muscle vas_med_l: scale\.femur_l\.x = 3 outside its domain \[0\.8, 1\.2\]" \
+    "$tmp/err" || fail "eval outside the domain: warning: $(cat "$tmp/err")"
+cp "$tmp/out" "$tmp/dom.out"
+expect 1 "dom\.tsv: 2 of 3 rows lie outside.*scale\.femur_l\.x = 3 outside its domain \[0\.8, 1\.2\] \(--strict\)" \
+    ev --input "$tmp/dom.tsv" --strict
+expect 0 "" ev --input "$tmp/a.tsv" --strict
+[[ ! -s $tmp/err ]] || fail "eval inside the domain warned: $(cat "$tmp/err")"
 mkdir "$tmp/empty"
 expect 1 "empty: no networks" "$trainer" eval --weights "$tmp/empty" --input "$tmp/a.tsv"
 

@@ -12,7 +12,12 @@
  * 0 (the weights do not record the model's defaults; every default of
  * Hamner_modified is 0), a factor not given is 1. Output: <muscle>.length and
  * <muscle>.moment_arm.<coordinate> (R = -dl/dq of the network) for each
- * network, with 17 significant digits. */
+ * network, with 17 significant digits.
+ *
+ * Every row is checked against each network's training domain (the range
+ * each input was sampled from): rows outside are still evaluated, counted
+ * and reported on stderr with the worst input; with strict that is an
+ * error (exit 1, after the output). */
 #define _POSIX_C_SOURCE 200809L
 #include <dirent.h>
 #include <math.h>
@@ -37,6 +42,11 @@ typedef struct eval_state {
     network *nets;
     int nnet, cap;
     msk_tsv *input;
+    /* inputs outside a network's training domain */
+    int rows_outside;        /* rows with at least one                     */
+    double worst_rel;        /* the worst: how far outside / domain width  */
+    int worst_row, worst_net, worst_input;
+    double worst_value;
 } eval_state;
 
 static void eval_free(eval_state *s)
@@ -233,10 +243,30 @@ static int check_factors(const msk_tsv *t, int r, msk_error *err)
     return MSK_OK;
 }
 
-static int print_row(const eval_state *s, int r, FILE *out, msk_error *err)
+/* Counts a network input vector outside its training domain. */
+static int note_domain(eval_state *s, int r, int k, const double *x)
+{
+    const msk_weights_meta *m = s->nets[k].meta;
+    int worst;
+    double by;
+    if (!msk_weights_outside(m, x, &worst, &by)) return 0;
+    double width = m->domain_hi[worst] - m->domain_lo[worst];
+    double rel = by / (width > 0 ? width : 1.0);
+    if (s->worst_net < 0 || rel > s->worst_rel) {
+        s->worst_rel = rel;
+        s->worst_row = r;
+        s->worst_net = k;
+        s->worst_input = worst;
+        s->worst_value = x[worst];
+    }
+    return 1;
+}
+
+static int print_row(eval_state *s, int r, FILE *out, msk_error *err)
 {
     const msk_tsv *t = s->input;
     if (check_factors(t, r, err)) return MSK_FAIL;
+    int outside = 0;
     for (int k = 0; k < s->nnet; k++) {
         const network *n = &s->nets[k];
         const msk_weights_meta *m = n->meta;
@@ -246,6 +276,7 @@ static int print_row(const eval_state *s, int r, FILE *out, msk_error *err)
             x[i] = i < ns ? 1.0 : 0.0;
             if (n->col[i] >= 0 && msk_tsv_number(t, r, n->col[i], &x[i], err)) return MSK_FAIL;
         }
+        outside |= note_domain(s, r, k, x);
         double l = msk_mlp_geometry(n->net, x, R, NULL, NULL, NULL);
         int finite = isfinite(l);
         for (int c = 0; c < m->ncoord; c++) finite = finite && isfinite(R[c]);
@@ -256,20 +287,39 @@ static int print_row(const eval_state *s, int r, FILE *out, msk_error *err)
         for (int c = 0; c < m->ncoord; c++) fprintf(out, "\t%.17g", R[c]);
     }
     fputc('\n', out);
+    s->rows_outside += outside;
     return MSK_OK;
 }
 
-int trainer_eval(const char *weights_dir, const char *input_path, const char *muscles, FILE *out,
+/* The domain report: a warning on stderr, or with strict the error. */
+static int report_domain(const eval_state *s, int strict, msk_error *err)
+{
+    if (s->rows_outside == 0) return MSK_OK;
+    const network *n = &s->nets[s->worst_net];
+    char what[512];
+    msk_weights_describe_input(n->meta, s->worst_input, s->worst_value, what, sizeof what);
+    char text[1024];
+    snprintf(text, sizeof text,
+             "%s: %d of %d rows lie outside the networks' training domain; worst: line %d, muscle %s: %s",
+             s->input->name, s->rows_outside, s->input->nrow, s->input->line[s->worst_row], n->name, what);
+    if (strict) return msk_error_set(err, "%s (--strict)", text);
+    fprintf(stderr, "trainer eval: warning: %s (extrapolation)\n", text);
+    return MSK_OK;
+}
+
+int trainer_eval(const char *weights_dir, const char *input_path, const char *muscles, int strict, FILE *out,
                  msk_error *err)
 {
     eval_state s;
     memset(&s, 0, sizeof s);
+    s.worst_net = -1;
     int status = muscles ? list_muscles(&s, muscles, err) : directory_muscles(&s, weights_dir, err);
     if (!status) status = load_networks(&s, weights_dir, err);
     if (!status && !(s.input = msk_tsv_read(input_path, err))) status = MSK_FAIL;
     if (!status) status = map_columns(&s, err);
     if (!status) print_header(&s, out);
     for (int r = 0; !status && s.input && r < s.input->nrow; r++) status = print_row(&s, r, out, err);
+    if (!status) status = report_domain(&s, strict, err);
     eval_free(&s);
     return status;
 }

@@ -3,7 +3,7 @@
  *   trainer run  --data data/NAME.h5 --out weights/NAME/ [--muscles a,b,...]
  *                [--epochs 1000] [--batch 64] [--hidden auto|N,N] [--threads N]
  *                [--seed S] [--lr 1e-3] [--moment-weight 1] [--resume] [--force]
- *   trainer eval --weights weights/NAME/ --input IN.tsv [--muscles a,b,...]
+ *   trainer eval --weights weights/NAME/ --input IN.tsv [--muscles a,b,...] [--strict]
  *
  * Exit status: 0 success, 1 error (one line on stderr), 2 bad usage. */
 #include <stdio.h>
@@ -19,15 +19,15 @@
 enum {
     OPT_DATA, OPT_OUT, OPT_MUSCLES, OPT_EPOCHS, OPT_BATCH, OPT_HIDDEN, OPT_THREADS, OPT_SEED,
     OPT_LR, OPT_MOMENT_WEIGHT, OPT_WEIGHTS, OPT_INPUT,
-    OPT_RESUME, OPT_FORCE, /* flags: no value */
+    OPT_RESUME, OPT_FORCE, OPT_STRICT, /* flags: no value */
     NOPT
 };
 #define BIT(o) MSK_CLI_BIT(o)
-#define FLAGS (BIT(OPT_RESUME) | BIT(OPT_FORCE))
+#define FLAGS (BIT(OPT_RESUME) | BIT(OPT_FORCE) | BIT(OPT_STRICT))
 
 static const char *const option_names[NOPT] = {
     "--data", "--out", "--muscles", "--epochs", "--batch", "--hidden", "--threads", "--seed",
-    "--lr", "--moment-weight", "--weights", "--input", "--resume", "--force",
+    "--lr", "--moment-weight", "--weights", "--input", "--resume", "--force", "--strict",
 };
 
 /* "auto" (0, 0), "N,N" or "N" (both layers N). */
@@ -98,7 +98,7 @@ static int run_run(const char *const *opt, msk_error *err)
 
 static int run_eval(const char *const *opt, msk_error *err)
 {
-    return trainer_eval(opt[OPT_WEIGHTS], opt[OPT_INPUT], opt[OPT_MUSCLES], stdout, err) ? MSK_EXIT_ERROR : 0;
+    return trainer_eval(opt[OPT_WEIGHTS], opt[OPT_INPUT], opt[OPT_MUSCLES], opt[OPT_STRICT] != NULL, stdout, err) ? MSK_EXIT_ERROR : 0;
 }
 
 static const msk_cli_command commands[] = {
@@ -110,22 +110,24 @@ static const msk_cli_command commands[] = {
          BIT(OPT_FORCE),
      BIT(OPT_DATA) | BIT(OPT_OUT), run_run},
     {"eval",
-     "--weights weights/NAME/ --input IN.tsv [--muscles a,b,...]",
-     BIT(OPT_WEIGHTS) | BIT(OPT_INPUT) | BIT(OPT_MUSCLES), BIT(OPT_WEIGHTS) | BIT(OPT_INPUT), run_eval},
+     "--weights weights/NAME/ --input IN.tsv [--muscles a,b,...] [--strict]",
+     BIT(OPT_WEIGHTS) | BIT(OPT_INPUT) | BIT(OPT_MUSCLES) | BIT(OPT_STRICT), BIT(OPT_WEIGHTS) | BIT(OPT_INPUT), run_eval},
 };
 
 static const char help[] =
     "\n"
     "run:  one network per muscle of the dataset (all, or --muscles) into OUT/<muscle>.h5,\n"
     "      then OUT/training.json and OUT/training.tsv. Existing weights are kept with\n"
-    "      --resume when made with the same dataset and settings (others are retrained),\n"
+    "      --resume when made from the same samples and settings (others are retrained),\n"
     "      overwritten with --force, and an error otherwise. --hidden auto: 8/12/16 units\n"
     "      for 1/2/>=3 coordinates. Results do not depend on --threads.\n"
     "eval: l_mt and moment arms of the networks (--muscles, or every OUT/*.h5 in the order\n"
     "      of OUT/training.tsv, then by name) in the format of sampler eval. IN.tsv: as for\n"
     "      sampler eval, columns are coordinates of the networks and scale.<body>.x|y|z;\n"
     "      a missing coordinate is 0 (the weights do not know the model's defaults; every\n"
-    "      default of Hamner_modified is 0), a missing factor is 1.\n";
+    "      default of Hamner_modified is 0), a missing factor is 1. Rows with an input outside\n"
+    "      a network's training domain (recorded in its file) are counted on stderr with the\n"
+    "      worst input; --strict makes that an error (exit 1).\n";
 
 static const msk_cli cli = {"trainer", NOPT, option_names, FLAGS, commands,
                             (int)(sizeof commands / sizeof commands[0]), help};

@@ -32,6 +32,7 @@
 
 #include "msk/json.h"
 #include "msk/dataset.h"
+#include "msk/io.h"
 #include "msk/progress.h"
 #include "msk/ranks.h"
 #include "msk/sha256.h"
@@ -65,6 +66,7 @@ typedef struct job {
                                   run on this dataset, in the summary      */
     int failed;
     msk_weights_meta *meta;    /* of the trained or skipped network        */
+    char samples_sha[65];      /* identity of its samples                  */
     msk_error err;
     double start, next_report; /* progress                                 */
 } job;
@@ -164,6 +166,7 @@ static int add_job(run_state *s, int index, msk_error *err)
     j->meta = calloc(1, sizeof *j->meta);
     if (!j->path || !j->meta) return msk_error_set(err, "out of memory");
     s->njob++;
+    if (msk_dataset_samples_sha256(s->ds, index, j->samples_sha, err)) return MSK_FAIL;
     return MSK_OK;
 }
 
@@ -208,9 +211,9 @@ static const char *outdated(const run_state *s, const job *j, const msk_mlp *n, 
     const trainer_run_options *o = s->o;
     if (strcmp(m->muscle, j->mu->name) != 0)
         snprintf(why, size, "it holds muscle '%.100s'", m->muscle);
-    else if (strcmp(m->dataset_sha256, s->sha) != 0)
-        snprintf(why, size, "it was trained on another dataset (sha256 %.12s..., not %.12s...)",
-                 m->dataset_sha256, s->sha);
+    else if (strcmp(m->samples_sha256, j->samples_sha) != 0)
+        snprintf(why, size, "it was trained on other samples (samples sha256 %.12s..., not %.12s...)",
+                 m->samples_sha256, j->samples_sha);
     else if (n->nin != j->mu->nin || n->ncoord != j->ncoord)
         snprintf(why, size, "it has %d inputs and %d coordinates, the dataset %d and %d", n->nin, n->ncoord,
                  j->mu->nin, j->ncoord);
@@ -229,6 +232,34 @@ static const char *outdated(const run_state *s, const job *j, const msk_mlp *n, 
     else
         return NULL;
     return why;
+}
+
+/* An up-to-date network (same samples and settings) whose file names
+ * another dataset file or model file (other bytes, same samples): its
+ * records are brought up to date; the network is written back unchanged. */
+static int rerecord(run_state *s, job *j, msk_error *err)
+{
+    msk_weights_meta *m = j->meta;
+    const char *model_file = msk_dataset_attribute(s->ds, "model_file");
+    const char *model_sha = s->model_sha ? s->model_sha : "";
+    const char *dataset_file = msk_file_name(s->o->data_path);
+    if (!model_file) model_file = "";
+    if (strcmp(m->dataset_sha256, s->sha) == 0 && strcmp(m->dataset_file, dataset_file) == 0 &&
+        strcmp(m->model_file, model_file) == 0 && strcmp(m->model_sha256, model_sha) == 0)
+        return MSK_OK;
+    msk_mlp *n = msk_weights_load(j->path, NULL, err);
+    int status = n ? MSK_OK : MSK_FAIL;
+    if (!status)
+        status = copy_name(m->dataset_file, sizeof m->dataset_file, dataset_file, "dataset name", err) ||
+                 copy_name(m->dataset_sha256, sizeof m->dataset_sha256, s->sha, "dataset sha256", err) ||
+                 copy_name(m->model_file, sizeof m->model_file, model_file, "model file", err) ||
+                 copy_name(m->model_sha256, sizeof m->model_sha256, model_sha, "model sha256", err) ||
+                 msk_weights_save(j->path, n, m, err);
+    msk_mlp_destroy(n);
+    if (!status)
+        fprintf(stderr, "trainer run: %s: network kept, its records now name %s (sha256 %.12s...)\n", j->mu->name,
+                dataset_file, s->sha);
+    return status;
 }
 
 /* Existing weight files: an error without --resume or --force; with
@@ -255,6 +286,7 @@ static int check_existing(run_state *s, msk_error *err)
         if (!reason) {
             j->skipped = 1;
             s->nskipped++;
+            if (s->rank == 0 && rerecord(s, j, err)) return MSK_FAIL;
             if (s->rank == 0) fprintf(stderr, "trainer run: %s: skipped (%s is up to date)\n", j->mu->name, j->path);
         } else {
             memset(j->meta, 0, sizeof *j->meta);
@@ -286,7 +318,7 @@ static int add_kept(run_state *s, msk_error *err)
         job *j = &s->jobs[s->njob - 1];
         msk_error e = {{0}};
         msk_mlp *net = msk_weights_load(j->path, j->meta, &e);
-        if (net && strcmp(j->meta->muscle, mu->name) == 0 && strcmp(j->meta->dataset_sha256, s->sha) == 0 &&
+        if (net && strcmp(j->meta->muscle, mu->name) == 0 && strcmp(j->meta->samples_sha256, j->samples_sha) == 0 &&
             net->nin == mu->nin && net->ncoord == j->ncoord) {
             j->kept = 1;
             j->nh1 = net->nh1;
@@ -331,11 +363,16 @@ static int fill_names(const run_state *s, const job *j, msk_weights_meta *m, msk
         if (copy_name(m->out_names[i], sizeof m->out_names[i], mu->out_names[i], "output name", err))
             return MSK_FAIL;
     const char *model_sha = s->model_sha ? s->model_sha : "";
+    const char *model_file = msk_dataset_attribute(s->ds, "model_file");
     if (copy_name(m->program_version, sizeof m->program_version, MSK_VERSION, "version", err) ||
-        copy_name(m->dataset_file, sizeof m->dataset_file, s->o->data_path, "dataset path", err) ||
+        copy_name(m->dataset_file, sizeof m->dataset_file, msk_file_name(s->o->data_path), "dataset name", err) ||
         copy_name(m->dataset_sha256, sizeof m->dataset_sha256, s->sha, "dataset sha256", err) ||
+        copy_name(m->samples_sha256, sizeof m->samples_sha256, j->samples_sha, "samples sha256", err) ||
+        copy_name(m->model_file, sizeof m->model_file, model_file ? model_file : "", "model file", err) ||
         copy_name(m->model_sha256, sizeof m->model_sha256, model_sha, "model sha256", err))
         return MSK_FAIL;
+    memcpy(m->domain_lo, mu->domain_lo, sizeof *m->domain_lo * (size_t)mu->nin);
+    memcpy(m->domain_hi, mu->domain_hi, sizeof *m->domain_hi * (size_t)mu->nin);
     return MSK_OK;
 }
 
@@ -509,7 +546,7 @@ static void write_json(const run_state *s, FILE *f, double wall)
     fputs("  \"program_version\": ", f);
     msk_json_string(f, MSK_VERSION);
     fputs(",\n  \"dataset_file\": ", f);
-    msk_json_string(f, o->data_path);
+    msk_json_string(f, msk_file_name(o->data_path));
     fprintf(f, ",\n  \"dataset_sha256\": \"%s\",\n  \"model_sha256\": ", s->sha);
     msk_json_string(f, s->model_sha ? s->model_sha : "");
     fprintf(f, ",\n  \"threads\": %d,\n  \"wall_seconds\": %.3f,\n", s->threads, wall);
@@ -531,6 +568,7 @@ static void write_json(const run_state *s, FILE *f, double wall)
         msk_json_string(f, j->mu->name);
         fprintf(f, ", \"status\": \"%s\", \"nin\": %d, \"ncoord\": %d, \"hidden\": [%d, %d], ",
                 j->kept ? "kept" : j->skipped ? "skipped" : "trained", j->mu->nin, j->ncoord, j->nh1, j->nh2);
+        fprintf(f, "\"samples_sha256\": \"%s\", ", j->samples_sha);
         fprintf(f, "\"epochs\": %d, \"batch\": %d, \"seed\": %llu, \"learning_rate\": %.17g, "
                    "\"moment_weight\": %.17g, ",
                 m->epochs, m->batch, (unsigned long long)m->seed, m->learning_rate, m->moment_weight);

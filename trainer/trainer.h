@@ -25,7 +25,7 @@ int trainer_run(const trainer_run_options *o, msk_error *err);
 /* The networks' l_mt and moment arms for every row of input_path, in the
  * format of `sampler eval`. muscles: comma-separated, or NULL for every
  * network of the directory (order of its training.tsv, then by name). */
-int trainer_eval(const char *weights_dir, const char *input_path, const char *muscles,
+int trainer_eval(const char *weights_dir, const char *input_path, const char *muscles, int strict,
                  FILE *out, msk_error *err);
 
 /* FNV-1a (32 bit) of a muscle's name: its random stream in training, so a

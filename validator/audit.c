@@ -110,6 +110,8 @@ typedef struct error_store {
     int *out_adr;              /* per audit muscle: first output           */
     float *err;                /* nout x nsample: network - reference (m)  */
     unsigned char *flag;       /* nmuscle x nsample: near a switch         */
+    unsigned char *outside;    /* nmuscle x nsample: 0 inside the training
+                                  domain, else 1 + its worst input         */
 } error_store;
 
 /* Errors of every network at the pose in d->q of scaled model s. */
@@ -123,6 +125,9 @@ static void evaluate_sample(const msk_model *s, const audit_result *r, error_sto
         const msk_muscle *mu = &s->muscles[a->muscle];
         double x[MSK_MLP_MAX_IN], R[MSK_MLP_MAX_IN];
         network_inputs(a, f, d->q, x);
+        int worst = 0;
+        if (msk_weights_outside(&a->meta, x, &worst, NULL))
+            es->outside[(size_t)i * es->nsample + sample] = (unsigned char)(1 + worst);
         double l = msk_mlp_geometry(a->net, x, R, NULL, NULL, NULL);
         float *e = es->err + (size_t)es->out_adr[i] * es->nsample + sample;
         e[0] = (float)(l - d->length[a->muscle]);
@@ -279,7 +284,18 @@ static int allocate_store(audit_result *r, const audit_config *c, error_store *e
     }
     es->err = calloc((size_t)es->nout * (size_t)es->nsample + 1, sizeof *es->err);
     es->flag = calloc((size_t)r->nmuscle * (size_t)es->nsample + 1, 1);
-    return es->err && es->flag ? MSK_OK : MSK_FAIL;
+    es->outside = calloc((size_t)r->nmuscle * (size_t)es->nsample + 1, 1);
+    return es->err && es->flag && es->outside ? MSK_OK : MSK_FAIL;
+}
+
+static void count_outside(audit_muscle *a, const unsigned char *outside, const error_store *es)
+{
+    for (int64_t n = 0; n < es->nsample; n++) {
+        if (!outside[n]) continue;
+        a->outside++;
+        a->outside_motion += n >= es->motion_begin;
+        a->outside_by_input[outside[n] - 1]++;
+    }
 }
 
 static void summarise(const msk_model *g, const audit_config *c, audit_result *r, const error_store *es)
@@ -289,6 +305,7 @@ static void summarise(const msk_model *g, const audit_config *c, audit_result *r
         audit_muscle *a = &r->muscles[i];
         if (!a->have_network) { a->pass = 0; continue; }
         const unsigned char *flag = es->flag + (size_t)i * es->nsample;
+        count_outside(a, es->outside + (size_t)i * es->nsample, es);
         const float *e = es->err + (size_t)es->out_adr[i] * es->nsample;
         statistics(e, flag, es->nsample, work, &a->length);
         int nc = g->muscles[a->muscle].ncoord;
@@ -364,6 +381,7 @@ int audit_run(const msk_model *g, const char *weights_dir, const audit_config *c
     free(es.out_adr);
     free(es.err);
     free(es.flag);
+    free(es.outside);
     msk_plan_free(&plan);
     r->seconds = msk_seconds() - start;
     return MSK_OK;

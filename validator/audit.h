@@ -31,6 +31,9 @@ typedef struct audit_muscle {
     audit_stats length_motion;     /* along the motions only               */
     audit_stats moment_motion[MSK_MLP_MAX_IN];
     double mirror_length, mirror_moment; /* max |net - twin net at mirrored inputs| */
+    /* test samples with an input outside the network's training domain */
+    int64_t outside, outside_motion;  /* all samples, the motion rows alone */
+    int64_t outside_by_input[MSK_MLP_MAX_IN]; /* how often each input was the worst one */
     int twin;                      /* index into the audit list, -1 none  */
     int pass;
     char reason[512];

@@ -166,6 +166,17 @@ static void print_outcome(const report_context *rc)
     for (int i = 0; i < r->nmuscle; i++) passed += r->muscles[i].pass;
     fprintf(stderr, "validator: %d of %d muscles pass (%lld samples each, %.1f s); vetted list in %s/vetted.json\n",
             passed, r->nmuscle, (long long)r->samples, r->seconds, rc->weights_dir);
+    int64_t outside = 0, motion = 0;
+    int muscles = 0;
+    for (int i = 0; i < r->nmuscle; i++) {
+        outside += r->muscles[i].outside;
+        motion += r->muscles[i].outside_motion;
+        muscles += r->muscles[i].outside > 0;
+    }
+    if (outside)
+        fprintf(stderr, "validator: %lld test samples of %d muscles lie outside their network's training domain "
+                        "(%lld along the motions; audit.tsv, column outside_domain)\n",
+                (long long)outside, muscles, (long long)motion);
     for (int i = 0; i < r->nmuscle; i++)
         if (!r->muscles[i].pass)
             fprintf(stderr, "validator: FAILED %s: %s\n", MSK_NAME(rc->model, rc->model->muscles[r->muscles[i].muscle].name),
@@ -231,6 +242,6 @@ int main(int argc, char **argv)
     msk_dataset_quiet_exit();
     static const msk_cli cli = {"validator", NOPT, option_names, BIT(OPT_ALLOW_PARTIAL), commands, 1,
                                 "run: static audit of every muscle's network against the core geometry on fresh "
-                                "models and poses; thresholds in mm on the RMSE of l_mt and of each moment arm."};
+                                "models and poses; thresholds in mm on the RMSE of l_mt and of each moment arm.\n"};
     return msk_cli_main(&cli, argc, argv);
 }

@@ -88,7 +88,9 @@ int msk_cli_main(const msk_cli *cli, int argc, char **argv)
     }
     if (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0) {
         msk_cli_usage(cli, stdout);
-        if (cli->help) fputs(cli->help, stdout);
+        size_t n = cli->help ? strlen(cli->help) : 0;
+        if (n) fputs(cli->help, stdout);
+        if (n && cli->help[n - 1] != '\n') fputc('\n', stdout); /* never run into the prompt */
         return fflush(stdout) == 0 ? 0 : MSK_EXIT_ERROR;
     }
     const msk_cli_command *c = NULL;

@@ -23,6 +23,7 @@
 #include "msk/dataset.h"
 
 #include "h5util.h"
+#include "msk/sha256.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -44,6 +45,7 @@ typedef struct ds_muscle {
     char *object;             /* "/muscles/<name>", for messages */
     char **in_names, **in_units, **out_names;
     double *default_length;
+    double *domain;           /* nin lo, then nin hi */
     hid_t group, inputs, outputs, model;
 } ds_muscle;
 
@@ -320,6 +322,7 @@ static void free_muscle(ds_muscle *m)
     free(m->in_units);
     free(m->out_names);
     free(m->default_length);
+    free(m->domain);
 }
 
 /* Closes every HDF5 object (checking each, first failure into err) and frees
@@ -620,6 +623,12 @@ static int create_muscle_objects(msk_dataset *ds, ds_muscle *m, msk_error *err)
         write_columns(ds, m->inputs, msk_h5_label(label, sizeof label, object, "inputs", 0),
                       (size_t)m->info.nin, m->info.in_names, m->info.in_units, NULL, err))
         return MSK_FAIL;
+    hsize_t nin = (hsize_t)m->info.nin;
+    if (msk_h5_write_item(&ds->io, m->inputs, label, "domain_lo", 1, H5T_IEEE_F64LE,
+                          H5T_NATIVE_DOUBLE, 1, &nin, m->domain, err) ||
+        msk_h5_write_item(&ds->io, m->inputs, label, "domain_hi", 1, H5T_IEEE_F64LE,
+                          H5T_NATIVE_DOUBLE, 1, &nin, m->domain + nin, err))
+        return MSK_FAIL;
     m->outputs = msk_h5_create_dataset(&ds->io, m->group, object, "outputs", H5T_IEEE_F64LE, 2,
                                        out_dims, err);
     if (m->outputs < 0 ||
@@ -662,6 +671,13 @@ static int add_muscle_impl(msk_dataset *ds, const msk_dataset_muscle *mu,
     size_t bad;
     if (!mu->default_length)
         return msk_h5_error(err, ds->path, object, "no default lengths given");
+    if (!mu->domain_lo || !mu->domain_hi)
+        return msk_h5_error(err, ds->path, object, "no input domain given");
+    for (int i = 0; i < mu->nin; i++)
+        if (!(isfinite(mu->domain_lo[i]) && isfinite(mu->domain_hi[i]) &&
+              mu->domain_lo[i] <= mu->domain_hi[i]))
+            return msk_h5_error(err, ds->path, object, "input '%s': invalid domain [%g, %g]",
+                                mu->in_names[i], mu->domain_lo[i], mu->domain_hi[i]);
     if (!all_finite(mu->default_length, (size_t)ds->nmodel, &bad))
         return msk_h5_error(err, ds->path, object,
                             "default_length of model %zu is not finite", bad);
@@ -697,19 +713,23 @@ static int add_muscle_impl(msk_dataset *ds, const msk_dataset_muscle *mu,
     m->in_units = strlist_copy((size_t)mu->nin, mu->in_units);
     m->out_names = strlist_copy((size_t)mu->nout, mu->out_names);
     m->default_length = malloc((size_t)ds->nmodel * sizeof(double));
+    m->domain = malloc(2 * (size_t)mu->nin * sizeof(double));
     if (!m->name || !m->object || !m->in_names || !m->in_units || !m->out_names ||
-        !m->default_length) {
+        !m->default_length || !m->domain) {
         free_muscle(m);
         ds->nmuscle--;
         return msk_h5_error(err, ds->path, object, "out of memory");
     }
     memcpy(m->default_length, mu->default_length, (size_t)ds->nmodel * sizeof(double));
+    memcpy(m->domain, mu->domain_lo, (size_t)mu->nin * sizeof(double));
+    memcpy(m->domain + mu->nin, mu->domain_hi, (size_t)mu->nin * sizeof(double));
     m->info = (msk_dataset_muscle){
         .name = m->name, .nsample = mu->nsample, .nin = mu->nin, .nout = mu->nout,
         .in_names = (const char *const *)m->in_names,
         .in_units = (const char *const *)m->in_units,
         .out_names = (const char *const *)m->out_names,
-        .default_length = m->default_length};
+        .default_length = m->default_length,
+        .domain_lo = m->domain, .domain_hi = m->domain + mu->nin};
     if (create_muscle_objects(ds, m, err)) {
         ds->failed = 1;
         return MSK_FAIL;
@@ -857,6 +877,24 @@ static int read_header(msk_dataset *ds, msk_error *err)
 
 /* One muscle group: shapes of every dataset, names, units, default lengths.
  * The datasets stay open for read_rows. */
+/* The inputs' domain_lo / domain_hi attributes: finite, lo <= hi. */
+static int read_domain(msk_dataset *ds, ds_muscle *m, msk_error *err)
+{
+    char label[512];
+    msk_h5_label(label, sizeof label, m->object, "inputs", 0);
+    size_t nin = (size_t)m->info.nin;
+    if (!(m->domain = malloc(2 * nin * sizeof(double))))
+        return msk_h5_error(err, ds->path, label, "out of memory");
+    if (msk_h5_read_double_array_attribute(&ds->io, m->inputs, label, "domain_lo", nin, m->domain, err) ||
+        msk_h5_read_double_array_attribute(&ds->io, m->inputs, label, "domain_hi", nin, m->domain + nin, err))
+        return MSK_FAIL;
+    for (size_t i = 0; i < nin; i++)
+        if (!(isfinite(m->domain[i]) && isfinite(m->domain[nin + i]) && m->domain[i] <= m->domain[nin + i]))
+            return msk_h5_error(err, ds->path, label, "input '%s': invalid domain [%g, %g]", m->in_names[i],
+                                m->domain[i], m->domain[nin + i]);
+    return MSK_OK;
+}
+
 static int read_muscle(msk_dataset *ds, ds_muscle *m, msk_error *err)
 {
     const char *object = m->object;
@@ -905,6 +943,8 @@ static int read_muscle(msk_dataset *ds, ds_muscle *m, msk_error *err)
         else
             free(units);
     }
+    if (read_domain(ds, m, err))
+        return MSK_FAIL;
 
     m->model = msk_h5_open_array(&ds->io, m->group, object, "model", H5T_INTEGER, 1, dims, err);
     if (m->model < 0 ||
@@ -936,6 +976,8 @@ static int read_muscle(msk_dataset *ds, ds_muscle *m, msk_error *err)
     m->info.in_units = (const char *const *)m->in_units;
     m->info.out_names = (const char *const *)m->out_names;
     m->info.default_length = m->default_length;
+    m->info.domain_lo = m->domain;
+    m->info.domain_hi = m->domain + m->info.nin;
     return MSK_OK;
 }
 
@@ -1142,6 +1184,66 @@ int msk_dataset_read_rows(msk_dataset *ds, int muscle, int64_t row0,
     msk_h5_quiet q = msk_h5_quiet_begin();
     int rc = read_rows_impl(ds, muscle, row0, nrow, inputs, outputs, model, err);
     msk_h5_quiet_end(q);
+    return rc;
+}
+
+/* ---- the identity of a muscle's samples --------------------------------- */
+static void hash_u64(msk_sha256 *h, uint64_t v)
+{
+    uint8_t b[8];
+    for (int i = 0; i < 8; i++) b[i] = (uint8_t)(v >> (8 * i));
+    msk_sha256_update(h, b, 8);
+}
+
+static void hash_doubles(msk_sha256 *h, const double *v, size_t n)
+{
+    for (size_t i = 0; i < n; i++) {
+        uint64_t u;
+        memcpy(&u, &v[i], 8);
+        hash_u64(h, u);
+    }
+}
+
+/* Strings with their terminating NUL, so that names cannot run together. */
+static void hash_strings(msk_sha256 *h, size_t n, const char *const *s)
+{
+    hash_u64(h, n);
+    for (size_t i = 0; i < n; i++) msk_sha256_update(h, s[i], strlen(s[i]) + 1);
+}
+
+int msk_dataset_samples_sha256(msk_dataset *ds, int muscle, char hex[65], msk_error *err)
+{
+    const ds_muscle *m = rows_muscle(ds, muscle, 0, 0, err);
+    if (!m) return MSK_FAIL;
+    const msk_dataset_muscle *mu = &m->info;
+    msk_sha256 h;
+    msk_sha256_init(&h);
+    msk_sha256_update(&h, "morphosim-samples-1", 20);
+    hash_u64(&h, (uint64_t)ds->nmodel);
+    hash_strings(&h, 1, &mu->name);
+    hash_strings(&h, (size_t)mu->nin, mu->in_names);
+    hash_strings(&h, (size_t)mu->nin, mu->in_units);
+    hash_strings(&h, (size_t)mu->nout, mu->out_names);
+    hash_doubles(&h, mu->domain_lo, (size_t)mu->nin);
+    hash_doubles(&h, mu->domain_hi, (size_t)mu->nin);
+    hash_u64(&h, (uint64_t)mu->nsample);
+    enum { BLOCK = 8192 };
+    double *in = malloc(sizeof *in * BLOCK * (size_t)mu->nin);
+    double *out = malloc(sizeof *out * BLOCK * (size_t)mu->nout);
+    int32_t *model = malloc(sizeof *model * BLOCK);
+    int rc = in && out && model ? MSK_OK : msk_h5_error(err, ds->path, m->object, "out of memory");
+    for (int64_t r = 0; rc == MSK_OK && r < mu->nsample; r += BLOCK) {
+        int64_t n = mu->nsample - r < BLOCK ? mu->nsample - r : BLOCK;
+        rc = msk_dataset_read_rows(ds, muscle, r, n, in, out, model, err);
+        if (rc) break;
+        hash_doubles(&h, in, (size_t)n * (size_t)mu->nin);
+        hash_doubles(&h, out, (size_t)n * (size_t)mu->nout);
+        for (int64_t i = 0; i < n; i++) hash_u64(&h, (uint64_t)(uint32_t)model[i]);
+    }
+    free(in);
+    free(out);
+    free(model);
+    if (rc == MSK_OK) msk_sha256_final(&h, hex);
     return rc;
 }
 

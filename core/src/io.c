@@ -41,3 +41,9 @@ char *msk_read_file(const char *path, size_t *size, msk_error *err)
     *size = n;
     return buf;
 }
+
+const char *msk_file_name(const char *path)
+{
+    const char *slash = strrchr(path, '/');
+    return slash && slash[1] ? slash + 1 : path;
+}

@@ -6,11 +6,19 @@
 
 #include "msk/function.h"
 #include "msk/path.h"
+#include "msk/plan.h"
+#include "msk/rng.h"
 
 /* OpenSim's tolerance on a conditional point's range. */
 #define CONDITIONAL_TOLERANCE 1e-5
 /* Spec 3b: a coordinate counts for a muscle above this moment arm (m). */
 #define MOMENT_ARM_THRESHOLD 1e-4
+/* The "anywhere in the ranges" rule looks at the default pose and this many
+ * random poses: a moment arm above the threshold over a sizeable part of
+ * the ranges is found with near certainty (add_mag2's hip_rotation arm
+ * exceeds 1e-4 m over almost all of them). */
+#define TOPOLOGY_POSES 512
+#define TOPOLOGY_SEED 0x746f706f6c6f6779ull /* "topology" */
 
 static int point_is_active(const msk_path_point *pt, const double *q)
 {
@@ -212,24 +220,77 @@ static int append_ints(int **array, int *count, const int *values, int n)
     return MSK_OK;
 }
 
-/* Topology of one muscle; work arrays have ncoord / nbody entries. */
-static int muscle_topology(msk_model *m, msk_data *d, int i, unsigned char *on_path,
-                           unsigned char *cand, int *list, double *arms)
+/* Per muscle during topology: its candidate coordinates (tree path) and
+ * the largest |moment arm| seen about each. */
+typedef struct topo_work {
+    int *cand_adr, *ncand, *cand;  /* nmuscle, nmuscle, sum of ncand */
+    double *max_arm;               /* like cand                      */
+    unsigned char *on_path;        /* nmuscle x nbody                */
+} topo_work;
+
+static void topo_work_free(topo_work *w)
+{
+    free(w->cand_adr);
+    free(w->ncand);
+    free(w->cand);
+    free(w->max_arm);
+    free(w->on_path);
+}
+
+static int topo_candidates(const msk_model *m, topo_work *w)
+{
+    size_t nm = (size_t)m->nmuscle + 1;
+    w->cand_adr = malloc(sizeof *w->cand_adr * nm);
+    w->ncand = malloc(sizeof *w->ncand * nm);
+    w->on_path = calloc(nm * (size_t)m->nbody, 1);
+    unsigned char *flags = malloc((size_t)m->ncoord + 1);
+    if (!w->cand_adr || !w->ncand || !w->on_path || !flags) {
+        free(flags);
+        return MSK_FAIL;
+    }
+    int total = 0;
+    for (int i = 0; i < m->nmuscle; i++) {
+        unsigned char *on_path = w->on_path + (size_t)i * m->nbody;
+        mark_tree_path(m, &m->muscles[i], on_path);
+        w->cand_adr[i] = total;
+        w->ncand[i] = candidate_coordinates(m, &m->muscles[i], on_path, flags);
+        total += w->ncand[i];
+    }
+    w->cand = malloc(sizeof *w->cand * ((size_t)total + 1));
+    w->max_arm = calloc((size_t)total + 1, sizeof *w->max_arm);
+    for (int i = 0; i < m->nmuscle && w->cand && w->max_arm; i++) {
+        candidate_coordinates(m, &m->muscles[i], w->on_path + (size_t)i * m->nbody, flags);
+        int n = 0;
+        for (int k = 0; k < m->ncoord; k++)
+            if (flags[k]) w->cand[w->cand_adr[i] + n++] = k;
+    }
+    free(flags);
+    return w->cand && w->max_arm ? MSK_OK : MSK_FAIL;
+}
+
+/* Pose `p` of the topology scan: 0 is the default pose; the others draw
+ * every coordinate with a range uniformly in it (fixed Philox stream, so
+ * the topology is a pure function of the model and the ranges). */
+static void topo_pose(const msk_model *m, const double *lo, const double *hi, int p, double *q, double *u)
+{
+    for (int k = 0; k < m->ncoord; k++) q[k] = m->coords[k].default_value;
+    if (p == 0 || !lo) return;
+    msk_rng_uniform(TOPOLOGY_SEED, 0, (uint32_t)p, 0, 0, m->ncoord, u);
+    for (int k = 0; k < m->ncoord; k++)
+        if (lo[k] < hi[k]) q[k] = lo[k] + (hi[k] - lo[k]) * u[k];
+}
+
+/* The kept coordinates and the bodies of muscle i into the model's lists. */
+static int topo_commit(msk_model *m, const topo_work *w, int i, int *list)
 {
     msk_muscle *mu = &m->muscles[i];
-    memset(on_path, 0, (size_t)m->nbody);
-    mark_tree_path(m, mu, on_path);
-    candidate_coordinates(m, mu, on_path, cand);
-    int n = 0;
-    for (int k = 0; k < m->ncoord; k++)
-        if (cand[k]) list[n++] = k;
-    msk_path_length(m, d, i, n, list, arms);
     int kept = 0;
-    for (int c = 0; c < n; c++)
-        if (fabs(arms[c]) > MOMENT_ARM_THRESHOLD) list[kept++] = list[c];
+    for (int c = 0; c < w->ncand[i]; c++)
+        if (w->max_arm[w->cand_adr[i] + c] > MOMENT_ARM_THRESHOLD) list[kept++] = w->cand[w->cand_adr[i] + c];
     mu->coord_adr = m->nmuscle_coord;
     mu->ncoord = kept;
     if (append_ints(&m->muscle_coords, &m->nmuscle_coord, list, kept)) return MSK_FAIL;
+    const unsigned char *on_path = w->on_path + (size_t)i * m->nbody;
     int nb = 0;
     for (int b = 0; b < m->nbody; b++)
         if (on_path[b]) list[nb++] = b;
@@ -238,30 +299,49 @@ static int muscle_topology(msk_model *m, msk_data *d, int i, unsigned char *on_p
     return append_ints(&m->muscle_bodies, &m->nmuscle_body, list, nb);
 }
 
-int msk_path_topology(msk_model *m, msk_error *err)
+int msk_path_topology_rule(msk_model *m, msk_topology_rule rule, const double *lo, const double *hi,
+                           msk_error *err)
 {
     free(m->muscle_coords);
     free(m->muscle_bodies);
     m->muscle_coords = m->muscle_bodies = NULL;
     m->nmuscle_coord = m->nmuscle_body = 0;
     size_t wide = (size_t)(m->ncoord > m->nbody ? m->ncoord : m->nbody) + 1;
+    topo_work w = {0};
     msk_data *d = msk_data_create(m);
-    unsigned char *on_path = malloc(wide), *cand = malloc(wide);
     int *list = malloc(sizeof *list * wide);
-    double *arms = malloc(sizeof *arms * wide);
-    int status = (d && on_path && cand && list && arms) ? MSK_OK : MSK_FAIL;
-    if (status == MSK_OK) {
+    double *arms = malloc(sizeof *arms * wide), *u = malloc(sizeof *u * wide);
+    int status = d && list && arms && u ? topo_candidates(m, &w) : MSK_FAIL;
+    int npose = rule == MSK_TOPOLOGY_DEFAULT_POSE || !lo ? 1 : 1 + TOPOLOGY_POSES;
+    for (int p = 0; p < npose && status == MSK_OK; p++) {
+        topo_pose(m, lo, hi, p, d->q, u);
         msk_kinematics(m, d);
-        for (int i = 0; i < m->nmuscle && status == MSK_OK; i++)
-            status = muscle_topology(m, d, i, on_path, cand, list, arms);
+        for (int i = 0; i < m->nmuscle; i++) {
+            double *max = w.max_arm + w.cand_adr[i];
+            msk_path_length(m, d, i, w.ncand[i], w.cand + w.cand_adr[i], arms);
+            for (int c = 0; c < w.ncand[i]; c++)
+                if (fabs(arms[c]) > max[c]) max[c] = fabs(arms[c]);
+        }
     }
+    for (int i = 0; i < m->nmuscle && status == MSK_OK; i++) status = topo_commit(m, &w, i, list);
+    topo_work_free(&w);
     msk_data_destroy(d);
-    free(on_path);
-    free(cand);
     free(list);
     free(arms);
+    free(u);
     if (status) return msk_error_set(err, "out of memory");
     return MSK_OK;
+}
+
+int msk_path_topology(msk_model *m, msk_error *err)
+{
+    double *lo = malloc(sizeof *lo * 2 * ((size_t)m->ncoord + 1));
+    if (!lo) return msk_error_set(err, "out of memory");
+    double *hi = lo + m->ncoord + 1;
+    msk_plan_default_ranges(m, lo, hi);
+    int status = msk_path_topology_rule(m, MSK_TOPOLOGY_RANGES, lo, hi, err);
+    free(lo);
+    return status;
 }
 
 /* Maps `n` indices of `from` (coordinates or bodies) to `to` by name. */

@@ -65,7 +65,8 @@ typedef struct plan_reader {
 static int split_words(char *s, char **words)
 {
     int n = 0;
-    for (char *tok = strtok(s, " \t\r"); tok && n < MAX_WORDS; tok = strtok(NULL, " \t\r"))
+    char *save = NULL;
+    for (char *tok = strtok_r(s, " \t\r", &save); tok && n < MAX_WORDS; tok = strtok_r(NULL, " \t\r", &save))
         words[n++] = tok;
     return n;
 }
@@ -150,6 +151,13 @@ static int add_range(const plan_reader *r, msk_plan *p, char **w, int n, msk_err
 
 static int directive(plan_reader *r, msk_plan *p, char **w, int n, msk_error *err)
 {
+    if (strcmp(w[0], "coordinate_rule") == 0 && n == 2) {
+        if (strcmp(w[1], "ranges") == 0) p->topology_rule = MSK_TOPOLOGY_RANGES;
+        else if (strcmp(w[1], "default-pose") == 0) p->topology_rule = MSK_TOPOLOGY_DEFAULT_POSE;
+        else return msk_error_set(err, "%s:%d: coordinate_rule '%s' is not 'ranges' or 'default-pose'", r->file,
+                                  r->line, w[1]);
+        return MSK_OK;
+    }
     if (strcmp(w[0], "models") == 0 && n == 2) {
         long v;
         if (count(r, w[1], &v, err)) return MSK_FAIL;
@@ -222,6 +230,7 @@ static int write_text(msk_plan *p, const msk_model *m, msk_error *err)
         if (p->has_range[k])
             fprintf(f, "range %s %.17g %.17g rad\n", MSK_NAME(m, m->coords[k].name), p->range_lo[k], p->range_hi[k]);
     for (int k = 0; k < 3; k++) fprintf(f, "samples %d %ld\n", k + 1, p->samples[k]);
+    if (p->topology_rule == MSK_TOPOLOGY_DEFAULT_POSE) fputs("coordinate_rule default-pose\n", f);
     fclose(f);
     p->text = buf;
     return buf ? MSK_OK : msk_error_set(err, "out of memory");
@@ -275,4 +284,44 @@ int msk_plan_set_models(msk_plan *p, const msk_model *m, int nmodel, msk_error *
 long msk_plan_samples(const msk_plan *p, int ncoord)
 {
     return p->samples[ncoord >= 3 ? 2 : (ncoord < 1 ? 0 : ncoord - 1)];
+}
+
+/* Pose ranges of the topology rule: the plan's, else the model's own. */
+void msk_plan_coordinate_ranges(const msk_plan *p, const msk_model *m, double *lo, double *hi)
+{
+    for (int k = 0; k < m->ncoord; k++) {
+        lo[k] = p && p->has_range[k] ? p->range_lo[k] : m->coords[k].range[0];
+        hi[k] = p && p->has_range[k] ? p->range_hi[k] : m->coords[k].range[1];
+    }
+}
+
+void msk_plan_default_ranges(const msk_model *m, double *lo, double *hi)
+{
+    msk_plan_coordinate_ranges(NULL, m, lo, hi);
+    char *text = strdup(msk_plan_default_text), *save = NULL;
+    for (char *line = text ? strtok_r(text, "\n", &save) : NULL; line; line = strtok_r(NULL, "\n", &save)) {
+        char *hash = strchr(line, '#');
+        if (hash) *hash = '\0';
+        char *w[MAX_WORDS];
+        if (split_words(line, w) != 5 || strcmp(w[0], "range") != 0) continue;
+        double unit = strcmp(w[4], "deg") == 0 ? acos(-1.0) / 180.0 : 1.0, a, b;
+        if (msk_parse_double(w[2], &a) || msk_parse_double(w[3], &b)) continue;
+        for (int k = 0; k < m->ncoord; k++)
+            if (name_matches(w[1], MSK_NAME(m, m->coords[k].name))) {
+                lo[k] = a * unit;
+                hi[k] = b * unit;
+            }
+    }
+    free(text);
+}
+
+int msk_plan_topology(const msk_plan *p, msk_model *m, msk_error *err)
+{
+    double *lo = malloc(sizeof *lo * 2 * ((size_t)m->ncoord + 1));
+    if (!lo) return msk_error_set(err, "out of memory");
+    double *hi = lo + m->ncoord + 1;
+    msk_plan_coordinate_ranges(p, m, lo, hi);
+    int status = msk_path_topology_rule(m, p->topology_rule, lo, hi, err);
+    free(lo);
+    return status;
 }

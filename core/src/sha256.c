@@ -16,12 +16,7 @@ static const uint32_t round_constants[64] = {
     0x748f82ee, 0x78a5636f, 0x84c87814, 0x8cc70208, 0x90befffa, 0xa4506ceb, 0xbef9a3f7, 0xc67178f2,
 };
 
-typedef struct sha256_state {
-    uint32_t h[8];
-    uint8_t block[64];
-    size_t fill;
-    uint64_t total;
-} sha256_state;
+typedef msk_sha256 sha256_state;
 
 static uint32_t rotr(uint32_t x, int n) { return (x >> n) | (x << (32 - n)); }
 
@@ -79,6 +74,10 @@ static void sha256_final(sha256_state *s, char hex[65])
     sha256_update(s, len, 8);
     for (int i = 0; i < 8; i++) snprintf(hex + 8 * i, 9, "%08x", s->h[i]);
 }
+
+void msk_sha256_init(msk_sha256 *s) { sha256_init(s); }
+void msk_sha256_update(msk_sha256 *s, const void *data, size_t size) { sha256_update(s, data, size); }
+void msk_sha256_final(msk_sha256 *s, char hex[65]) { sha256_final(s, hex); }
 
 void msk_sha256_hex(const void *data, size_t size, char hex[65])
 {

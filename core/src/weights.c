@@ -54,6 +54,7 @@ typedef struct string_field {
 static const string_field string_fields[] = {
     STRING_FIELD(muscle),         STRING_FIELD(program_version),
     STRING_FIELD(dataset_file),   STRING_FIELD(dataset_sha256),
+    STRING_FIELD(samples_sha256), STRING_FIELD(model_file),
     STRING_FIELD(model_sha256),
 };
 enum { NSTRING = sizeof string_fields / sizeof string_fields[0] };
@@ -141,6 +142,11 @@ static int check_save_arguments(const char *path, const msk_mlp *n,
     msk_error check;
     if (msk_mlp_check(n, &check))
         return msk_h5_error(err, path, NULL, "%s", check.message);
+    for (int i = 0; i < n->nin; i++)
+        if (!(isfinite(meta->domain_lo[i]) && isfinite(meta->domain_hi[i]) &&
+              meta->domain_lo[i] <= meta->domain_hi[i]))
+            return msk_h5_error(err, path, NULL, "input %d: invalid domain [%g, %g]", i, meta->domain_lo[i],
+                                meta->domain_hi[i]);
     for (int i = 0; i < NSTRING; i++)
         if (!string_fits(FIELD(meta, const char, string_fields[i].offset),
                          string_fields[i].size))
@@ -222,6 +228,12 @@ static int write_datasets(const msk_h5_file *f, hid_t file, msk_mlp *n,
     if (msk_h5_write_string_dataset(f, file, "/", "output_names", 1 + (size_t)n->ncoord,
                                     names, err))
         return MSK_FAIL;
+    hsize_t nin = (hsize_t)n->nin;
+    if (msk_h5_write_item(f, file, "/", "domain_lo", 0, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 1, &nin,
+                          meta->domain_lo, err) ||
+        msk_h5_write_item(f, file, "/", "domain_hi", 0, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 1, &nin,
+                          meta->domain_hi, err))
+        return MSK_FAIL;
     array_field a[NARRAY];
     network_arrays(n, a);
     for (int i = 0; i < NARRAY; i++) {
@@ -242,7 +254,7 @@ static int write_datasets(const msk_h5_file *f, hid_t file, msk_mlp *n,
  * of the file do not depend on it: the image is cut to its end at close.) */
 static size_t size_bound(const msk_mlp *n, const msk_weights_meta *meta)
 {
-    size_t doubles = (size_t)msk_mlp_nparam(n) + 2 * (size_t)n->nin + 2 +
+    size_t doubles = (size_t)msk_mlp_nparam(n) + 4 * (size_t)n->nin + 2 +
                      NMOMENT * (size_t)n->ncoord + NDOUBLE;
     size_t in_width = 1, out_width = 1, strings = 0;
     for (int i = 0; i < n->nin; i++)
@@ -546,6 +558,23 @@ static int read_attributes(const msk_h5_file *f, hid_t file, msk_weights_meta *m
     return MSK_OK;
 }
 
+/* /domain_lo and /domain_hi: [nin], finite, lo <= hi. */
+static int read_domain(const msk_h5_file *f, hid_t file, msk_weights_meta *m, msk_error *err)
+{
+    double *v[2] = {m->domain_lo, m->domain_hi};
+    const char *names[2] = {"domain_lo", "domain_hi"};
+    for (int k = 0; k < 2; k++) {
+        array_field a = {names[k], v[k], 0, (hsize_t)m->nin, 0};
+        if (read_array(f, file, &a, err))
+            return MSK_FAIL;
+    }
+    for (int i = 0; i < m->nin; i++)
+        if (!(m->domain_lo[i] <= m->domain_hi[i]))
+            return msk_h5_error(err, f->path, "/domain_lo", "entry [%d] (%g) above /domain_hi (%g)", i,
+                                m->domain_lo[i], m->domain_hi[i]);
+    return MSK_OK;
+}
+
 /* Everything after the format check: names, sizes, metrics, the network. */
 static msk_mlp *read_network(const msk_h5_file *f, hid_t file, msk_weights_meta *m,
                              msk_error *err)
@@ -564,6 +593,8 @@ static msk_mlp *read_network(const msk_h5_file *f, hid_t file, msk_weights_meta 
     if (read_names(f, file, "output_names", 1 + (size_t)ncoord, 0,
                    "the length, then one moment arm per coordinate", &nout, m->out_names,
                    err))
+        return NULL;
+    if (read_domain(f, file, m, err))
         return NULL;
     for (int i = 0; i < NMOMENT; i++)
         if (msk_h5_read_double_array_attribute(f, file, "/", moment_fields[i].name,
@@ -642,6 +673,32 @@ msk_mlp *msk_weights_load(const char *path, msk_weights_meta *meta, msk_error *e
     msk_mlp *n = load_impl(path, meta, err);
     msk_h5_quiet_end(q);
     return n;
+}
+
+/* ---- the training domain ------------------------------------------------ */
+int msk_weights_outside(const msk_weights_meta *meta, const double *x, int *worst, double *by)
+{
+    int n = 0;
+    double worst_rel = 0.0;
+    for (int i = 0; i < meta->nin; i++) {
+        double lo = meta->domain_lo[i], hi = meta->domain_hi[i];
+        double out = x[i] < lo ? lo - x[i] : x[i] > hi ? x[i] - hi : 0.0;
+        if (!(out > 0.0) && !isnan(x[i])) continue;
+        double width = hi - lo > 0.0 ? hi - lo : 1.0, rel = isnan(x[i]) ? INFINITY : out / width;
+        if (n == 0 || rel > worst_rel) {
+            worst_rel = rel;
+            if (worst) *worst = i;
+            if (by) *by = out;
+        }
+        n++;
+    }
+    return n;
+}
+
+void msk_weights_describe_input(const msk_weights_meta *meta, int i, double v, char *buf, size_t size)
+{
+    snprintf(buf, size, "%s = %.6g outside its domain [%.6g, %.6g]", meta->in_names[i], v, meta->domain_lo[i],
+             meta->domain_hi[i]);
 }
 
 /* ---- network inputs of a muscle ---------------------------------------- */

@@ -16,14 +16,14 @@ extern "C" {
 #endif
 
 #define MSK_DATASET_FORMAT "morphosim-geometry-samples"
-#define MSK_DATASET_FORMAT_VERSION 1
+#define MSK_DATASET_FORMAT_VERSION 2
 
 typedef struct msk_dataset msk_dataset;
 
 /* What the whole file records once. */
 typedef struct msk_dataset_header {
     const char *program_version;
-    const char *model_file;      /* as given on the command line            */
+    const char *model_file;      /* the model's file name (no directories)  */
     const char *model_sha256;    /* hex digest of the model file's bytes    */
     const char *plan;            /* the plan's full text                    */
     uint64_t seed;
@@ -47,6 +47,8 @@ typedef struct msk_dataset_muscle {
     const char *const *in_units;   /* "1", "rad" or "m"                      */
     const char *const *out_names;  /* <m>.length, <m>.moment_arm.<coord>    */
     const double *default_length;  /* nmodel: l_mt at the default pose      */
+    const double *domain_lo;       /* nin: the range each input was drawn   */
+    const double *domain_hi;       /*      from (factors, pose ranges)      */
 } msk_dataset_muscle;
 
 /* Programs that may be handed damaged files call this first: libhdf5 1.10
@@ -92,6 +94,11 @@ const double *msk_dataset_factors(const msk_dataset *ds, int *ncol,
 int msk_dataset_read_rows(msk_dataset *ds, int muscle, int64_t row0,
                           int64_t nrow, double *inputs, double *outputs,
                           int32_t *model, msk_error *err);
+/* The identity of muscle i's samples: SHA-256 over the number of models,
+ * the muscle's name, column names and units, domain and every row (inputs,
+ * outputs, model index; little-endian). Equal for equal samples whatever
+ * the file's other muscles, header or path; reads all of the muscle's rows. */
+int msk_dataset_samples_sha256(msk_dataset *ds, int muscle, char hex[65], msk_error *err);
 void msk_dataset_close_read(msk_dataset *ds);
 
 #ifdef __cplusplus

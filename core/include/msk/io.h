@@ -14,6 +14,11 @@ extern "C" {
  * ("path: cannot open: ...", read error, out of memory). Caller frees. */
 char *msk_read_file(const char *path, size_t *size, msk_error *err);
 
+/* The last component of a path ("a/b/M.osim" -> "M.osim"): what files
+ * record of the files they were made from, for people; identity is by
+ * content (SHA-256), never by the path string. */
+const char *msk_file_name(const char *path);
+
 #ifdef __cplusplus
 }
 #endif

@@ -28,9 +28,21 @@ void msk_geometry(const msk_model *m, msk_data *d);
 /* v_mt = -R^T qdot for one muscle, from d->moment_arm and d->qdot. */
 double msk_path_velocity(const msk_model *m, const msk_data *d, int muscle);
 
-/* Spec 3b topology of every muscle: its coordinates (tree path, threshold
- * 1e-4 m at the default pose) and its bodies. Called when a model is read;
- * scaled copies keep it. */
+/* Spec 3b topology of every muscle: its bodies (the tree path joining its
+ * points) and its coordinates: those of the tree path (and of its moving and
+ * conditional points) whose moment arm exceeds 1e-4 m
+ *   MSK_TOPOLOGY_RANGES: anywhere in the ranges [lo[k], hi[k]] (the default
+ *     pose and 512 fixed random poses; coordinates with lo == hi stay at
+ *     their default);
+ *   MSK_TOPOLOGY_DEFAULT_POSE: at the default pose (the paper's rule, which
+ *     drops add_mag2's hip_rotation although its arm reaches 6 mm).
+ * lo/hi NULL: the default pose only. */
+typedef enum msk_topology_rule { MSK_TOPOLOGY_RANGES, MSK_TOPOLOGY_DEFAULT_POSE } msk_topology_rule;
+int msk_path_topology_rule(msk_model *m, msk_topology_rule rule, const double *lo, const double *hi,
+                           msk_error *err);
+
+/* The default: MSK_TOPOLOGY_RANGES over msk_plan_default_ranges. Called when
+ * a model is read; scaled copies keep it. */
 int msk_path_topology(msk_model *m, msk_error *err);
 
 /* Replaces m's muscle topology by that of `generic` (matched by muscle,

@@ -5,6 +5,7 @@
 #define MSK_PLAN_H
 
 #include "msk/model.h"
+#include "msk/path.h"
 
 typedef struct msk_plan {
     int nmodel;
@@ -15,6 +16,7 @@ typedef struct msk_plan {
     double *range_lo, *range_hi; /* ncoord, radians or metres               */
     unsigned char *has_range;    /* ncoord                                  */
     long samples[3];         /* per muscle with 1, 2, >= 3 coordinates      */
+    msk_topology_rule topology_rule; /* `coordinate_rule ranges|default-pose` */
     char *text;              /* the effective plan, written as a plan file  */
 } msk_plan;
 
@@ -32,6 +34,18 @@ int msk_plan_set_models(msk_plan *plan, const msk_model *m, int nmodel,
 
 /* Samples for a muscle spanning ncoord coordinates. */
 long msk_plan_samples(const msk_plan *plan, int ncoord);
+
+/* Ranges of the topology rule (msk_path_topology_rule): the plan's pose
+ * range where it has one (p may be NULL), else the model's own range. */
+void msk_plan_coordinate_ranges(const msk_plan *p, const msk_model *m, double *lo, double *hi);
+
+/* The same with the built-in plan's `range` lines (those naming coordinates
+ * of m; the built-in plan's groups need not fit m). */
+void msk_plan_default_ranges(const msk_model *m, double *lo, double *hi);
+
+/* Each muscle's coordinates (and bodies) of m by the plan's rule over its
+ * ranges: what `sampler run` with this plan samples. */
+int msk_plan_topology(const msk_plan *p, msk_model *m, msk_error *err);
 
 /* The built-in plan's text. */
 extern const char msk_plan_default_text[];

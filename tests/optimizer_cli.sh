@@ -30,6 +30,18 @@ grep -q "not converged: 0" "$tmp/out" || fail "summary does not report convergen
 expect 2 "" "$optimizer" capacity --model "$model" --weights "$weights"
 expect 2 "" cap --weights "$weights" --out "$tmp/r" --poses 1
 
+# ---- the training domain: a model outside it is refused, naming body, axis,
+# value and domain; --allow-extrapolation evaluates it and says so ----------
+printf 'body\tx\ty\tz\nfemur_r\t2.5\t1\t1\n' >"$tmp/femur25.tsv"
+expect 1 "femur25: muscle [a-z_0-9]+_r: scale\.femur_r\.x = 2\.5 outside its domain \[0\.8, 1\.2\], where its network was not trained \(--allow-extrapolation" \
+    cap --weights "$weights" --scales "$tmp/femur25.tsv" --out "$tmp/r_dom"
+expect 0 "" cap --weights "$weights" --scales "$tmp/femur25.tsv" --allow-extrapolation --out "$tmp/r_dom"
+grep -Eq "warning: [0-9]+ network evaluations outside their training domain" "$tmp/err" ||
+    fail "--allow-extrapolation: no warning: $(head -c 300 "$tmp/err")"
+printf 'body\tx\ty\tz\nfemur_r\t1.2\t0.8\t1.2\n' >"$tmp/edge.tsv"
+expect 0 "" cap --weights "$weights" --scales "$tmp/edge.tsv" --out "$tmp/r_edge"
+! grep -q "outside" "$tmp/err" || fail "the domain's edge counted outside: $(head -c 300 "$tmp/err")"
+
 # ---- altered weights: refused, naming the muscle ------------------------------
 mkdir -p "$tmp/w"
 cp "$weights"/*.h5 "$weights"/vetted.json "$tmp/w/"

@@ -184,6 +184,28 @@ same_network "$tmp/w1/vas_med_l.h5" "$tmp/keep/vas_med_l.h5" || fail "--force ga
 [[ $(cut -f1 "$tsv" | tr '\n' ' ') == "muscle vas_med_l soleus_l " ]] ||
     fail "training.tsv after --muscles vas_med_l: $(cut -f1 "$tsv" | tr '\n' ' ')"
 grep -q '"muscle": "soleus_l", "status": "kept"' "$tmp/w1/training.json" || fail "training.json: soleus_l not kept"
+# The same samples in another dataset file (sampled from a copy of the model
+# under another name, so the file's bytes differ): networks kept, only
+# their records rewritten to name the new dataset and model.
+mkdir "$tmp/copy"
+cp "$model" "$tmp/copy/renamed.osim"
+"$sampler" run --model "$tmp/copy/renamed.osim" --plan "$tmp/plan.txt" --models 20 --muscles vas_med_l,soleus_l \
+    --out "$tmp/copy/other.h5" 2>/dev/null || fail "sampler run on the renamed model"
+cmp -s "$tmp/d.h5" "$tmp/copy/other.h5" && fail "the renamed model's dataset has the same bytes"
+cp -r "$tmp/w1" "$tmp/before_copy"
+expect 0 "" "$trainer" run --data "$tmp/copy/other.h5" --epochs 30 --out "$tmp/w1" --resume
+for m in $muscles; do
+    grep -q "$m: network kept, its records now name other.h5" "$tmp/err" || fail "$m: not re-recorded: $(cat "$tmp/err")"
+    for d in w1 b1 w2 b2 w3 b3 in_mean in_scale out_mean out_scale domain_lo domain_hi; do
+        diff <(h5dump -m %.17g -d "$d" "$tmp/w1/$m.h5" | tail -n +2) \
+            <(h5dump -m %.17g -d "$d" "$tmp/before_copy/$m.h5" | tail -n +2) >/dev/null ||
+            fail "$m: /$d changed when re-recorded"
+    done
+    h5dump -a model_file "$tmp/w1/$m.h5" | grep -q '"renamed.osim"' || fail "$m: model_file not renamed.osim"
+    h5dump -a dataset_file "$tmp/w1/$m.h5" | grep -q '"other.h5"' || fail "$m: dataset_file not other.h5"
+done
+expect 0 "" "$trainer" run --data "$tmp/d.h5" --epochs 30 --out "$tmp/w1" --resume
+for m in $muscles; do cmp -s "$tmp/w1/$m.h5" "$tmp/before_copy/$m.h5" || fail "$m: back on d.h5, other bytes"; done
 expect 1 "--muscles: no muscle 'nope'" train --out "$tmp/w1" --force --muscles vas_med_l,nope
 
 # ---- damaged weights --------------------------------------------------------

@@ -387,6 +387,17 @@ int audit_run(const msk_model *g, const char *weights_dir, const audit_config *c
     return MSK_OK;
 }
 
+void audit_outside_totals(const audit_result *r, int64_t *all, int64_t *motion, int *muscles)
+{
+    *all = *motion = 0;
+    *muscles = 0;
+    for (int i = 0; i < r->nmuscle; i++) {
+        *all += r->muscles[i].outside;
+        *motion += r->muscles[i].outside_motion;
+        *muscles += r->muscles[i].outside > 0;
+    }
+}
+
 void audit_free(audit_result *r)
 {
     for (int i = 0; r->muscles && i < r->nmuscle; i++) {

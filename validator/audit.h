@@ -65,4 +65,8 @@ int audit_run(const msk_model *generic, const char *weights_dir, const audit_con
               audit_result *r, msk_error *err);
 void audit_free(audit_result *r);
 
+/* Test samples outside their network's training domain, over all muscles:
+ * all of them, those along the motions, and how many muscles have any. */
+void audit_outside_totals(const audit_result *r, int64_t *all, int64_t *motion, int *muscles);
+
 #endif

@@ -166,13 +166,9 @@ static void print_outcome(const report_context *rc)
     for (int i = 0; i < r->nmuscle; i++) passed += r->muscles[i].pass;
     fprintf(stderr, "validator: %d of %d muscles pass (%lld samples each, %.1f s); vetted list in %s/vetted.json\n",
             passed, r->nmuscle, (long long)r->samples, r->seconds, rc->weights_dir);
-    int64_t outside = 0, motion = 0;
-    int muscles = 0;
-    for (int i = 0; i < r->nmuscle; i++) {
-        outside += r->muscles[i].outside;
-        motion += r->muscles[i].outside_motion;
-        muscles += r->muscles[i].outside > 0;
-    }
+    int64_t outside, motion;
+    int muscles;
+    audit_outside_totals(r, &outside, &motion, &muscles);
     if (outside)
         fprintf(stderr, "validator: %lld test samples of %d muscles lie outside their network's training domain "
                         "(%lld along the motions; audit.tsv, column outside_domain)\n",

@@ -270,14 +270,9 @@ static void html_escape(FILE *f, const char *s)
  * sampled pose ranges. */
 static void outside_paragraph(const report_context *c, FILE *f)
 {
-    const audit_result *r = c->audit;
-    int64_t all = 0, motion = 0;
-    int muscles = 0;
-    for (int i = 0; i < r->nmuscle; i++) {
-        all += r->muscles[i].outside;
-        motion += r->muscles[i].outside_motion;
-        muscles += r->muscles[i].outside > 0;
-    }
+    int64_t all, motion;
+    int muscles;
+    audit_outside_totals(c->audit, &all, &motion, &muscles);
     fprintf(f, "<p>Outside the training domain (an input beyond the range it was sampled from, recorded in each "
                "network file): %lld samples of %d muscles, %lld of them along the motions. They are included in the "
                "statistics: a network used there extrapolates.</p>\n",

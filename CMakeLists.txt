@@ -1,7 +1,7 @@
 cmake_minimum_required(VERSION 3.25)
 
-# C only for now; C++17 is enabled by the folders that need it (the Simbody and
-# OpenCV shims of the validator) with enable_language(CXX).
+# C only for now; C++17 is enabled by the folders that need it (the Simbody
+# shim of the validator, the OpenCV shim of plots/) with enable_language(CXX).
 project(morphosim VERSION 0.1.0 LANGUAGES C)
 
 option(MSK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
@@ -90,7 +90,10 @@ message(STATUS "MSK_MPI: ${MSK_MPI}")
 
 enable_testing()
 
+# Libraries first (core, plots), then the programs that stand on them; a
+# program never links another program's code.
 add_subdirectory(core)
+add_subdirectory(plots)
 add_subdirectory(sampler)
 add_subdirectory(trainer)
 add_subdirectory(validator)

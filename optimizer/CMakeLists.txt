@@ -9,8 +9,8 @@ add_library(optimizer_core STATIC nlp.c vetted.c capacity.c muscle_params.c)
 target_include_directories(optimizer_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(optimizer_core PUBLIC msk PkgConfig::IPOPT m)
 
-# The command draws its plots through the validator's plots (OpenCV shim in
-# C++: linked with the C++ driver).
+# The command draws its plots through libmskplot (plots/; OpenCV shim in
+# C++: linked with the C++ driver). Libraries only, never the validator's code.
 enable_language(CXX)
 add_executable(optimizer main.c)
-target_link_libraries(optimizer PRIVATE optimizer_core validator_plot msk)
+target_link_libraries(optimizer PRIVATE optimizer_core mskplot msk)

@@ -22,8 +22,8 @@
 #include "msk/cli.h"
 #include "msk/osim.h"
 #include "msk/plan.h"
+#include "msk/plot.h"
 #include "msk/scale.h"
-#include "plot.h"
 
 #define PI 3.14159265358979323846
 

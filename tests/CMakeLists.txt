@@ -108,10 +108,10 @@ if(MSK_FUZZ)
   endforeach()
 endif()
 
-# test_plot draws through the validator's plots; their OpenCV shim is C++, so
-# the test links with the C++ driver (CXX must be enabled in this directory).
+# test_plot draws through libmskplot (plots/); its OpenCV shim is C++, so the
+# test links with the C++ driver (CXX must be enabled in this directory).
 enable_language(CXX)
-target_link_libraries(test_plot PRIVATE validator_plot)
+target_link_libraries(test_plot PRIVATE mskplot)
 
 # test_simbody compares the validator's Simbody system (validator_core, a C++
 # shim: linked with the C++ driver, CXX is enabled above) with the core.

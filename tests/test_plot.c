@@ -1,4 +1,4 @@
-/* test_plot.c - the validator's PNG plots (validator/plot.h): one of each kind
+/* test_plot.c - libmskplot's PNG plots (plots/include/msk/plot.h): one of each kind
  * plus degenerate inputs, checked for PNG magic and IHDR size; unwritable
  * paths fail with an error naming them and leave no temporary file; the
  * tick and colour helpers.
@@ -16,7 +16,7 @@
 #include <unistd.h>
 
 #include "check.h"
-#include "plot.h"
+#include "msk/plot.h"
 
 static char dir[4096];
 

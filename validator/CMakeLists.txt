@@ -1,21 +1,16 @@
 # validator: the static audit and reports in C (validator_audit, also linked
-# by tests); shims for Simbody and OpenCV are added beside it.
+# by tests); the Simbody shim is added beside it. The plots are libmskplot
+# (plots/), a library, not validator code.
 add_library(validator_audit STATIC audit.c report.c)
 target_include_directories(validator_audit PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(validator_audit PUBLIC msk OpenMP::OpenMP_C)
 
-
-# validator_plot: the PNG plots (plot.h). Layout in C (plot.c), pixels through
-# a thin C++17 OpenCV shim (plot_shim.cpp).
+# The report's figures draw through libmskplot (OpenCV shim in C++, so the
+# validator links with the C++ driver).
 enable_language(CXX)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
-add_library(validator_plot STATIC plot.c plot_shim.cpp)
-target_include_directories(validator_plot PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_include_directories(validator_plot SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(validator_plot PUBLIC msk m PRIVATE opencv_core opencv_imgproc opencv_imgcodecs)
 
 add_executable(validator main.c figures.c)
-target_link_libraries(validator PRIVATE validator_audit validator_plot msk OpenMP::OpenMP_C)
+target_link_libraries(validator PRIVATE validator_audit mskplot msk OpenMP::OpenMP_C)
 
 # validator_core: the model as a Simbody 3.7 multibody system (simbody_shim.h),
 # a thin extern "C" C++17 shim. Debian's Simbody was built without NDEBUG, so
@@ -34,10 +29,10 @@ target_link_libraries(validator_core PUBLIC msk PRIVATE SimTKsimbody SimTKmath S
 # validator_audit also holds the dynamic audit (dynamics.c, issue 5): De Groote
 # 2016 muscle-tendon dynamics along the motions, integrated with CVODES
 # (SUNDIALS 6: BDF, banded direct linear solver), and its plots through
-# validator_plot (so users of validator_audit link with the C++ driver).
+# libmskplot (so users of validator_audit link with the C++ driver).
 find_package(SUNDIALS 6 REQUIRED CONFIG)
 target_sources(validator_audit PRIVATE dynamics.c)
-target_link_libraries(validator_audit PUBLIC validator_plot
+target_link_libraries(validator_audit PUBLIC mskplot
                       PRIVATE SUNDIALS::cvodes_shared SUNDIALS::nvecserial_shared
                               SUNDIALS::sunmatrixband_shared SUNDIALS::sunlinsolband_shared)
 

@@ -20,10 +20,10 @@
 #include "msk/json.h"
 #include "msk/kinematics.h"
 #include "msk/path.h"
+#include "msk/plot.h"
 #include "msk/rng.h"
 #include "msk/scale.h"
 #include "msk/weights.h"
-#include "plot.h"
 
 #define MAX_MUSCLE_COORD MSK_MLP_MAX_IN
 
@@ -80,10 +80,17 @@ int dynamics_network_load(const msk_model *m, int muscle, const char *dir, dynam
         msk_mlp_destroy(net);
         return 0;
     }
-    free(meta);
     out->net = net;
     out->source = source;
+    out->meta = meta;
     return 1;
+}
+
+int dynamics_network_outside(const dynamics_network *n, const double *factors, const double *q)
+{
+    double x[MSK_MLP_MAX_IN];
+    msk_weights_gather(n->source, n->net->nin, factors, q, x);
+    return msk_weights_outside(n->meta, x, NULL, NULL) > 0;
 }
 
 void dynamics_network_free(dynamics_network *n)
@@ -91,8 +98,10 @@ void dynamics_network_free(dynamics_network *n)
     if (!n) return;
     msk_mlp_destroy(n->net);
     free(n->source);
+    free(n->meta);
     n->net = NULL;
     n->source = NULL;
+    n->meta = NULL;
 }
 
 /* ---- the integrator ------------------------------------------------------------ */

@@ -33,6 +33,7 @@
 
 #include "figures.h"
 #include "msk/mlp.h"
+#include "msk/weights.h"
 #include "msk/model.h"
 #include "msk/motion.h"
 #include "msk/muscle.h"
@@ -48,7 +49,12 @@
 typedef struct dynamics_network {
     msk_mlp *net;
     int *source;
+    msk_weights_meta *meta;   /* its training domain                    */
 } dynamics_network;
+
+/* 1 when the network's inputs at (factors, q) lie outside its training
+ * domain. */
+int dynamics_network_outside(const dynamics_network *n, const double *factors, const double *q);
 
 /* Excitation of model muscle `muscle` at time t. */
 typedef double (*dynamics_excitation_fn)(void *user, int muscle, double t);

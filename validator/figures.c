@@ -9,8 +9,8 @@
 #include "msk/kinematics.h"
 #include "msk/path.h"
 #include "msk/plan.h"
+#include "msk/plot.h"
 #include "msk/scale.h"
-#include "plot.h"
 
 #define SWEEP_POINTS 181
 #define HEAT_POINTS 41

@@ -1,4 +1,4 @@
-/* figures.h - the report's plots (PNG, validator_plot): per-muscle error
+/* figures.h - the report's plots (PNG, libmskplot): per-muscle error
  * bars, l_mt and moment arm against a joint angle (reference vs network) at
  * uniform scales 0.85 / 1.0 / 1.15, and error heatmaps over two coordinates
  * for the worst muscles. */

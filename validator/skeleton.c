@@ -20,8 +20,8 @@
 #include "msk/motion.h"
 #include "msk/muscle.h"
 #include "msk/path.h"
+#include "msk/plot.h"
 #include "msk/tsv.h"
-#include "plot.h"
 #include "simbody_shim.h"
 #include "skeleton.h"
 
@@ -213,6 +213,10 @@ static void record(run_ctx *g, skeleton_run *o, int k, const double *Y)
         }
     }
     o->guarded += floored;
+    int outside = 0;
+    for (int i = 0; i < nm && g->use_net && !outside; i++)
+        outside = S->nets[i].net && dynamics_network_outside(&S->nets[i], S->factors, g->q);
+    o->outside += outside;
     o->nvalid = k + 1;
     o->t_reached = S->time[k];
 }
@@ -635,9 +639,9 @@ static void json_run(FILE *f, const char *name, const skeleton_run *o)
     msk_json_number(f, o->t_reached);
     fputs(",\"failure\":", f);
     msk_json_string(f, o->failure);
-    fprintf(f, ",\"samples\":%d,\"guarded_samples\":%d,\"steps\":%ld,\"rhs\":%ld,\"jacobians\":%ld,"
-               "\"linear_setups\":%ld,\"error_test_fails\":%ld,\"convergence_fails\":%ld,\"seconds\":",
-            o->nvalid, o->guarded, o->stats.steps, o->stats.rhs, o->stats.jac, o->stats.lin_setups,
+    fprintf(f, ",\"samples\":%d,\"guarded_samples\":%d,\"outside_domain_samples\":%d,\"steps\":%ld,\"rhs\":%ld,"
+               "\"jacobians\":%ld,\"linear_setups\":%ld,\"error_test_fails\":%ld,\"convergence_fails\":%ld,\"seconds\":",
+            o->nvalid, o->guarded, o->outside, o->stats.steps, o->stats.rhs, o->stats.jac, o->stats.lin_setups,
             o->stats.err_fails, o->stats.conv_fails);
     msk_json_number(f, o->stats.seconds);
     fputc('}', f);

@@ -86,6 +86,8 @@ typedef struct skeleton_run {
     double *a, *ft;                /* nsample x nmuscle                      */
     int guarded;                   /* samples at which a muscle guard was
                                       active (msk/muscle.h)                  */
+    int outside;                   /* samples at which some network's inputs
+                                      left its training domain (network run) */
     dynamics_solver_stats stats;   /* steps, rhs (incl. Jacobian), jac, ...,
                                       wall seconds of this run               */
 } skeleton_run;

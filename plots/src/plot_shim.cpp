@@ -1,7 +1,7 @@
-// plot_shim.cpp - the drawing primitives of plot.h on OpenCV: canvas, polyline
+// plot_shim.cpp - the drawing primitives of canvas.h on OpenCV: canvas, polyline
 // (solid or dashed), rectangle, text (horizontal or rotated), PNG encoding.
 // No layout here: plot.c decides where everything goes.
-#include "plot.h"
+#include "canvas.h"
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>

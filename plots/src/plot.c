@@ -1,9 +1,11 @@
-/* plot.c - layout of the validator's plots (plot.h): axes with nice ticks,
+/* plot.c - layout of libmskplot's plots (msk/plot.h): axes with nice ticks,
  * scaling, legends, colour maps; pixels through the OpenCV shim
- * (plot_shim.cpp). */
+ * (plot_shim.cpp, canvas.h). */
 #define _POSIX_C_SOURCE 200809L
 
-#include "plot.h"
+#include "msk/plot.h"
+
+#include "canvas.h"
 
 #include <errno.h>
 #include <math.h>

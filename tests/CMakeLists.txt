@@ -29,7 +29,7 @@ endforeach()
 target_link_libraries(test_train_known PRIVATE trainer_core)
 
 # Comparison tools used by the script tests.
-foreach(tool tsv_compare osim_compare dataset_check weights_example perturb_weights)
+foreach(tool tsv_compare osim_compare dataset_check weights_example perturb_weights weights_equal)
   add_executable(${tool} ${tool}.c)
   target_link_libraries(${tool} PRIVATE msk)
 endforeach()
@@ -60,7 +60,7 @@ add_test(NAME sampler_cli
 # eval against the samples, --resume / --force, damaged weights.
 add_test(NAME trainer_cli
          COMMAND ${BASH} ${CMAKE_CURRENT_SOURCE_DIR}/trainer_cli.sh $<TARGET_FILE:trainer>
-                 $<TARGET_FILE:sampler> $<TARGET_FILE:tsv_compare>)
+                 $<TARGET_FILE:sampler> $<TARGET_FILE:tsv_compare> $<TARGET_FILE:weights_equal>)
 
 # Broken variants of the shared model and bad TSV inputs: exit 1, one line
 # naming file and line, never a crash.
@@ -139,7 +139,8 @@ set_tests_properties(pipeline_quick PROPERTIES ENVIRONMENT "MSK_SHARED=${MSK_SHA
 
 # mpirun -n 2 sampler run / trainer run equal one process (skipped without mpirun).
 add_test(NAME mpi_equal
-         COMMAND ${BASH} ${CMAKE_CURRENT_SOURCE_DIR}/mpi_equal.sh $<TARGET_FILE:sampler> $<TARGET_FILE:trainer>)
+         COMMAND ${BASH} ${CMAKE_CURRENT_SOURCE_DIR}/mpi_equal.sh $<TARGET_FILE:sampler> $<TARGET_FILE:trainer>
+                 $<TARGET_FILE:weights_equal>)
 set_tests_properties(mpi_equal PROPERTIES ENVIRONMENT "MSK_SHARED=${MSK_SHARED}" SKIP_RETURN_CODE 77)
 
 # test_optimizer: the optimizer's NLP layer (Ipopt) and capacity problem on

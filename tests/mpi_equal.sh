@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
-# mpi_equal.sh SAMPLER TRAINER - `mpirun -n 2` on localhost gives the same
+# mpi_equal.sh SAMPLER TRAINER WEIGHTS_EQUAL - `mpirun -n 2` on localhost gives the same
 # output as one process: the sampler's dataset byte for byte (chunks dealt
 # over the ranks, rank 0 assembles), the trainer's networks up to their
 # train_seconds attribute and its summary up to the times. Skipped (77)
 # without mpirun. As root, OpenMPI needs OMPI_ALLOW_RUN_AS_ROOT(_CONFIRM).
 set -uo pipefail
-sampler=$1 trainer=$2
+sampler=$1 trainer=$2 weights_equal=$3
 command -v mpirun >/dev/null || { echo "SKIP: no mpirun"; exit 77; }
 shared=${MSK_SHARED:-../shared}
 model=$shared/models/Hamner_modified.osim
@@ -17,21 +17,9 @@ export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 export MSK_SAMPLER_CHUNK_MODELS=3
 mpi() { mpirun -n 2 --oversubscribe "$@"; }
 
-# Networks equal up to train_seconds (its 8 bytes and the checksum of the
-# object header holding it), as in trainer_cli.sh.
-h5_without_time() {
-    h5dump "$1" | awk '
-        NR == 1 { next }
-        skip && $0 == indent "}" { skip = 0; next }
-        skip { next }
-        /ATTRIBUTE "train_seconds" \{/ { match($0, /^ */); indent = substr($0, 1, RLENGTH); skip = 1; next }
-        { print }'
-}
-same_network() {
-    cmp -s "$1" "$2" && return 0
-    [[ $(stat -c %s "$1") == $(stat -c %s "$2") && $(cmp -l "$1" "$2" | wc -l) -le 16 ]] || return 1
-    diff <(h5_without_time "$1") <(h5_without_time "$2") >/dev/null
-}
+# same_network A B: the same network and metadata, bit for bit, up to the
+# training time (tests/weights_equal.c).
+same_network() { "$weights_equal" "$1" "$2" >/dev/null; }
 without_times() { sed -E 's/"(wall_seconds|seconds)": [0-9.e+-]+/"\1": T/g' "$1"; }
 
 # ---- sampler: 20 models, 7 chunks, all muscles ----------------------------

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# trainer_cli.sh TRAINER SAMPLER TSV_COMPARE - `trainer run` and `trainer
+# trainer_cli.sh TRAINER SAMPLER TSV_COMPARE WEIGHTS_EQUAL - `trainer run` and `trainer
 # eval` on a tiny dataset (20 models, vas_med_l and soleus_l, 30 epochs):
 # usage errors exit 2; the networks are the same with 1 and 2 threads and
 # whether a muscle is trained alone or with others; a sanity bound on the
@@ -8,31 +8,16 @@
 # outdated ones; no overwrite without --resume/--force; damaged weights are
 # refused with one line naming the file.
 set -uo pipefail
-trainer=$1 sampler=$2 compare=$3
+trainer=$1 sampler=$2 compare=$3 weights_equal=$4
 shared=${MSK_SHARED:-../shared}
 model=$shared/models/Hamner_modified.osim
 tmp=$(mktemp -d "${TMPDIR:-/tmp}/trainer_cli.XXXXXX")
 trap 'rm -rf "$tmp"' EXIT
 source "$(dirname "$0")/expect.sh"
 
-# same_network A B: the two weight files hold the same network and metadata.
-# Only the training time (attribute train_seconds) may differ: its 8 bytes
-# and the checksum of the object header that holds it.
-h5_without_time() {
-    h5dump "$1" | awk '
-        NR == 1 { next }  # HDF5 "<file name>" {
-        skip && $0 == indent "}" { skip = 0; next }
-        skip { next }
-        /ATTRIBUTE "train_seconds" \{/ { match($0, /^ */); indent = substr($0, 1, RLENGTH); skip = 1; next }
-        { print }'
-}
-same_network() {
-    cmp -s "$1" "$2" && return 0
-    local nbytes
-    nbytes=$(cmp -l "$1" "$2" 2>/dev/null | wc -l)
-    [[ $(stat -c %s "$1") == $(stat -c %s "$2") && $nbytes -le 16 ]] || return 1
-    diff <(h5_without_time "$1") <(h5_without_time "$2") >/dev/null
-}
+# same_network A B: the same network and metadata, bit for bit, up to the
+# training time (tests/weights_equal.c).
+same_network() { "$weights_equal" "$1" "$2" >/dev/null; }
 
 # ---- usage -----------------------------------------------------------------
 expect 2 usage "$trainer"
@@ -196,11 +181,9 @@ cp -r "$tmp/w1" "$tmp/before_copy"
 expect 0 "" "$trainer" run --data "$tmp/copy/other.h5" --epochs 30 --out "$tmp/w1" --resume
 for m in $muscles; do
     grep -q "$m: network kept, its records now name other.h5" "$tmp/err" || fail "$m: not re-recorded: $(cat "$tmp/err")"
-    for d in w1 b1 w2 b2 w3 b3 in_mean in_scale out_mean out_scale domain_lo domain_hi; do
-        diff <(h5dump -m %.17g -d "$d" "$tmp/w1/$m.h5" | tail -n +2) \
-            <(h5dump -m %.17g -d "$d" "$tmp/before_copy/$m.h5" | tail -n +2) >/dev/null ||
-            fail "$m: /$d changed when re-recorded"
-    done
+    "$weights_equal" "$tmp/w1/$m.h5" "$tmp/before_copy/$m.h5" --network-only >"$tmp/cmp" ||
+        fail "$m: the network changed when re-recorded: $(cat "$tmp/cmp")"
+    "$weights_equal" "$tmp/w1/$m.h5" "$tmp/before_copy/$m.h5" >/dev/null && fail "$m: records not rewritten"
     h5dump -a model_file "$tmp/w1/$m.h5" | grep -q '"renamed.osim"' || fail "$m: model_file not renamed.osim"
     h5dump -a dataset_file "$tmp/w1/$m.h5" | grep -q '"other.h5"' || fail "$m: dataset_file not other.h5"
 done

@@ -121,6 +121,8 @@ target_link_libraries(test_simbody PRIVATE validator_core)
 # dynamic audit (validator_audit: CVODES, and C++ through its plots); networks,
 # when a training has written them, come from weights/Hamner_modified.
 target_link_libraries(test_dynamics PRIVATE validator_audit)
+# test_audit_stats checks the static audit's statistics (validator_audit).
+target_link_libraries(test_audit_stats PRIVATE validator_audit)
 target_compile_definitions(test_dynamics PRIVATE
                            MSK_WEIGHTS_DEFAULT="${CMAKE_SOURCE_DIR}/weights/Hamner_modified")
 

@@ -167,7 +167,7 @@ static int compare_abs(const void *a, const void *b)
     return x < y ? -1 : x > y;
 }
 
-static void statistics(const float *e, const unsigned char *flag, int64_t n, float *work, audit_stats *st)
+void audit_statistics(const float *e, const unsigned char *flag, int64_t n, float *work, audit_stats *st)
 {
     memset(st, 0, sizeof *st);
     double s2 = 0, s2w = 0;
@@ -307,13 +307,13 @@ static void summarise(const msk_model *g, const audit_config *c, audit_result *r
         const unsigned char *flag = es->flag + (size_t)i * es->nsample;
         count_outside(a, es->outside + (size_t)i * es->nsample, es);
         const float *e = es->err + (size_t)es->out_adr[i] * es->nsample;
-        statistics(e, flag, es->nsample, work, &a->length);
+        audit_statistics(e, flag, es->nsample, work, &a->length);
         int nc = g->muscles[a->muscle].ncoord;
-        for (int k = 0; k < nc; k++) statistics(e + (size_t)(k + 1) * es->nsample, flag, es->nsample, work, &a->moment[k]);
+        for (int k = 0; k < nc; k++) audit_statistics(e + (size_t)(k + 1) * es->nsample, flag, es->nsample, work, &a->moment[k]);
         int64_t m0 = es->motion_begin, nm = es->nsample - m0;
-        statistics(e + m0, flag + m0, nm, work, &a->length_motion);
+        audit_statistics(e + m0, flag + m0, nm, work, &a->length_motion);
         for (int k = 0; k < nc; k++)
-            statistics(e + (size_t)(k + 1) * es->nsample + m0, flag + m0, nm, work, &a->moment_motion[k]);
+            audit_statistics(e + (size_t)(k + 1) * es->nsample + m0, flag + m0, nm, work, &a->moment_motion[k]);
         a->pass = a->length.rmse <= c->length_threshold;
         if (!a->pass)
             snprintf(a->reason, sizeof a->reason, "l_mt RMSE %.3f mm > %.3f mm", 1e3 * a->length.rmse,

@@ -18,6 +18,13 @@ typedef struct audit_stats {
     double rmse_switch, max_switch;
 } audit_stats;
 
+/* Statistics of n errors e (m; |e| is used) with flag[i] != 0 marking
+ * samples near a switch, which go to the *_switch fields only: RMSE, max,
+ * p95 and p99 (nearest rank below: the sorted |e| at index
+ * floor(q (m - 1)) of the m unflagged samples) and the share below 1 mm.
+ * work holds n floats. */
+void audit_statistics(const float *e, const unsigned char *flag, int64_t n, float *work, audit_stats *st);
+
 typedef struct audit_muscle {
     int muscle;                    /* index in the model                  */
     int have_network;

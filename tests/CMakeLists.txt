@@ -136,7 +136,8 @@ target_compile_definitions(test_skeleton PRIVATE
 # morphosim run --quick end to end: stamps, a second run does nothing, a run
 # killed in the trainer resumes.
 add_test(NAME pipeline_quick
-         COMMAND ${BASH} ${CMAKE_CURRENT_SOURCE_DIR}/pipeline_quick.sh $<TARGET_FILE:morphosim>)
+         COMMAND ${BASH} ${CMAKE_CURRENT_SOURCE_DIR}/pipeline_quick.sh $<TARGET_FILE:morphosim>
+                 $<TARGET_FILE:weights_equal>)
 set_tests_properties(pipeline_quick PROPERTIES ENVIRONMENT "MSK_SHARED=${MSK_SHARED}" TIMEOUT 600)
 
 # mpirun -n 2 sampler run / trainer run equal one process (skipped without mpirun).

@@ -99,6 +99,47 @@ for m in $muscles; do
     # Header and row count exactly as exported; values within a loose
     # bound (30 epochs only).
     "$compare" "$tmp/$m.eval.tsv" "$tmp/$m.out.tsv" 0.05 >"$tmp/cmp" || fail "$m: $(cat "$tmp/cmp")"
+    # Exactly the network of the file: the weights/README.md formula in numpy
+    # on the same rows (1e-10 m; a moment arm 3% off is 1e-5 m off), and
+    # the RMSE against the samples no worse than the network's own recorded
+    # errors allow (1.5 x, on training and held-out rows together).
+    /usr/bin/python3 - "$tmp/w1/$m.h5" "$tmp/$m.in.tsv" "$tmp/$m.eval.tsv" "$tmp/$m.out.tsv" <<'PY' >"$tmp/cmp" ||
+import sys
+import h5py
+import numpy as np
+path, inp, ev, ref = sys.argv[1:]
+with h5py.File(path, "r") as f:
+    n = {k: np.asarray(f[k][()], dtype=float) for k in ("in_mean", "in_scale", "out_mean", "out_scale", "w1", "b1", "w2", "b2", "w3", "b3")}
+    names = [s.decode() for s in f["input_names"][()]]
+    ncoord = int(f.attrs["ncoord"])
+    rmse = max(float(f.attrs["val_rmse_length"]), float(f.attrs["train_rmse_length"]))
+    rmse_r = np.maximum(f.attrs["val_rmse_moment"], f.attrs["train_rmse_moment"])
+def table(p):
+    rows = [l.split("\t") for l in open(p).read().splitlines()]
+    return rows[0], np.array(rows[1:], dtype=float)
+hi, xi = table(inp)
+he, xe = table(ev)
+hr, xr = table(ref)
+assert he == hr, (he, hr)
+x = xi[:, [hi.index(c) for c in names]]
+z = (x - n["in_mean"]) / n["in_scale"]
+h1 = np.tanh(z @ n["w1"].T + n["b1"])
+h2 = np.tanh(h1 @ n["w2"].T + n["b2"])
+w3 = np.ravel(n["w3"])
+length = n["out_mean"] + n["out_scale"] * (h2 @ w3 + n["b3"])
+dz = (((1 - h2 ** 2) * w3) @ n["w2"] * (1 - h1 ** 2)) @ n["w1"]
+R = -(n["out_scale"] * dz / n["in_scale"])[:, len(names) - ncoord:]
+want = np.column_stack([length, R])
+worst = np.max(np.abs(want - xe))
+print(f"max |trainer eval - numpy| {worst:.3g} m")
+assert worst < 1e-10, worst
+err = xe - xr
+got = np.sqrt(np.mean(err ** 2, axis=0))
+limit = 1.5 * np.concatenate([[rmse], rmse_r])
+print("RMSE vs samples", got, "limit", limit)
+assert np.all(got <= limit), (got, limit)
+PY
+        fail "$m: trainer eval is not its network: $(tail -3 "$tmp/cmp")"
     # The same header as sampler eval prints for the muscle.
     head -2 "$tmp/$m.in.tsv" >"$tmp/row.tsv"
     "$sampler" eval --model "$model" --input "$tmp/row.tsv" --muscles "$m" >"$tmp/ref.tsv" &&

@@ -88,10 +88,9 @@ PLAN
 "$check" "$tmp/u.h5"
 
 # ---- h5dump reads the file -------------------------------------------------
-if command -v h5dump >/dev/null; then
-    h5dump -H "$tmp/a.h5" >/dev/null || fail "h5dump -H"
-    h5dump -d /muscles/vas_med_l/outputs "$tmp/a.h5" >/dev/null || fail "h5dump -d"
-fi
+# (hdf5-tools, installed by scripts/setup.sh: a missing h5dump fails the test)
+h5dump -H "$tmp/a.h5" >/dev/null || fail "h5dump -H (is hdf5-tools installed?)"
+h5dump -d /muscles/vas_med_l/outputs "$tmp/a.h5" >/dev/null || fail "h5dump -d"
 
 # ---- damaged and foreign files ---------------------------------------------
 head -c $(($(stat -c %s "$tmp/a.h5") / 2)) "$tmp/a.h5" >"$tmp/half.h5"

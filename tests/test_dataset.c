@@ -793,14 +793,12 @@ int main(void)
             free(bb);
         }
 
-        if (system("command -v h5dump >/dev/null 2>&1") == 0) {
+        { /* h5dump (hdf5-tools) comes with scripts/setup.sh: missing, the checks fail */
             char cmd[8600];
             snprintf(cmd, sizeof cmd, "h5dump -H '%s' >/dev/null", a);
             TEST_CHECK(system(cmd) == 0, "%s failed", cmd);
             snprintf(cmd, sizeof cmd, "h5dump '%s' >/dev/null", a);
             TEST_CHECK(system(cmd) == 0, "%s failed", cmd);
-        } else {
-            printf("  h5dump not on PATH: skipped\n");
         }
         damaged_files(a);
     }

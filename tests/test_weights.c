@@ -644,12 +644,10 @@ int main(void)
     TEST_CHECK(bb && nb == na && memcmp(ba, bb, na) == 0, "saving over a file changed it");
     free(bb);
 
-    if (system("command -v h5dump >/dev/null 2>&1") == 0) {
+    { /* h5dump (hdf5-tools) comes with scripts/setup.sh: missing, the checks fail */
         char cmd[8600];
         snprintf(cmd, sizeof cmd, "h5dump '%s' >/dev/null", a);
         TEST_CHECK(system(cmd) == 0, "%s failed", cmd);
-    } else {
-        printf("  h5dump not on PATH: skipped\n");
     }
 
     /* ---- refused files ---- */

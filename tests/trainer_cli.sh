@@ -75,8 +75,8 @@ grep -Eq $'^soleus_l\t11\t12,12\t2\t[^\t]+\t[^\t]+\t[^\t,]+,[^\t,]+\t' "$tsv" ||
 # from the full run.
 awk -F'\t' '$1 == "vas_med_l" { found = 1; if (!($5 < 5)) exit 1 } END { exit !found }' "$tsv" ||
     fail "vas_med_l validation RMSE not below 5 mm: $(grep vas_med_l "$tsv")"
-if command -v python3 >/dev/null; then
-    python3 - "$tmp/w1/training.json" <<'PY' || fail "training.json"
+if true; then  # /usr/bin/python3 is installed by scripts/setup.sh: missing, the test fails
+    /usr/bin/python3 - "$tmp/w1/training.json" <<'PY' || fail "training.json"
 import json, sys
 s = json.load(open(sys.argv[1]))
 assert s["settings"]["epochs"] == 30 and s["settings"]["hidden"] == "auto", s["settings"]

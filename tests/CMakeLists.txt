@@ -140,6 +140,13 @@ add_test(NAME pipeline_quick
                  $<TARGET_FILE:weights_equal>)
 set_tests_properties(pipeline_quick PROPERTIES ENVIRONMENT "MSK_SHARED=${MSK_SHARED}" TIMEOUT 600)
 
+# SIGKILL at several moments of sampler and trainer runs, then --resume: the
+# same bytes and networks as an uninterrupted run.
+add_test(NAME kill_resume
+         COMMAND ${BASH} ${CMAKE_CURRENT_SOURCE_DIR}/kill_resume.sh $<TARGET_FILE:sampler> $<TARGET_FILE:trainer>
+                 $<TARGET_FILE:weights_equal>)
+set_tests_properties(kill_resume PROPERTIES ENVIRONMENT "MSK_SHARED=${MSK_SHARED}" TIMEOUT 600)
+
 # mpirun -n 2 sampler run / trainer run equal one process (skipped without mpirun).
 add_test(NAME mpi_equal
          COMMAND ${BASH} ${CMAKE_CURRENT_SOURCE_DIR}/mpi_equal.sh $<TARGET_FILE:sampler> $<TARGET_FILE:trainer>

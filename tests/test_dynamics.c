@@ -236,9 +236,8 @@ int main(void)
         if (!dir || !*dir) dir = MSK_WEIGHTS_DEFAULT;
         char probe[4200];
         snprintf(probe, sizeof probe, "%s/vas_med_l.h5", dir);
-        if (access(probe, R_OK) != 0) {
-            printf("(d) skipped: no %s\n", probe);
-        } else {
+        TEST_CHECK(access(probe, R_OK) == 0, "(d): no %s (the committed networks)", probe);
+        if (access(probe, R_OK) == 0) {
             dynamics_config c;
             dynamics_config_default(&c);
             c.nmodel = 1;
@@ -264,6 +263,15 @@ int main(void)
                     for (int k = 0; k < cs->ref.nsample; k++)
                         da = fmax(da, fabs(cs->ref.a[(size_t)k * r.ncompared + j] - cs->net.a[(size_t)k * r.ncompared + j]));
                     TEST_CHECK(da < 1e-4, "activation differs between the runs by %g", da);
+                    /* Stated tolerances of the network against the reference
+                       geometry: RMS tendon force within 1% of F_iso (the
+                       validator's worst muscle, iliacus_l, is at 1.6%), every
+                       joint moment within 2 N m RMS. */
+                    TEST_CHECK(cs->force_rel[j].rms < 0.01, "vas_med_l: tendon force RMS difference %.3f %% of F_iso",
+                               100 * cs->force_rel[j].rms);
+                    for (int q = 0; q < r.ncoord; q++)
+                        TEST_CHECK(cs->moment[q].rms < 2.0, "%s: moment RMS difference %.3f N m",
+                                   MSK_NAME(g, g->coords[r.coords[q]].name), cs->moment[q].rms);
                     printf("(d) generic model, walking, vas_med_l: tendon force difference RMS %.3f N, max %.3f N "
                            "(%.3f %% / %.3f %% of F_iso %.0f N); activation difference %.2g\n",
                            cs->force[j].rms, cs->force[j].max, 100 * cs->force_rel[j].rms, 100 * cs->force_rel[j].max,

@@ -256,6 +256,9 @@ static void test_networks(const msk_model *g)
     }
     for (int k = 0; k < r.ncommon; k++) TEST_CHECK(isfinite(r.div_time[k]), "divergence trace not finite at %d", k);
     TEST_CHECK(worst > 0, "networks and reference gave identical motions");
+    /* Stated tolerance: network and reference geometry keep every joint
+       within 3 degrees over the whole sprint half cycle (measured 1.4). */
+    TEST_CHECK(worst < 3.0, "joint angles diverge by %.2f deg (tolerance 3)", worst);
     FILE *f = tmpfile();
     TEST_CHECK(f && skeleton_write_json(&r, f) == MSK_OK, "skeleton_write_json failed");
     if (f) fclose(f);

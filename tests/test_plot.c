@@ -159,6 +159,14 @@ static void test_lines(void)
     CHECK(msk_plot_lines(p, "bifemlh_r: knee moment arm vs knee angle", "knee_angle_r (deg)",
                          "moment arm (mm)", 6, ser, &err) == MSK_OK);
     CHECK(png_is(p, MSK_PLOT_LINES_WIDTH, MSK_PLOT_LINES_HEIGHT));
+    /* The data are drawn: six coloured curves across the plot (at least
+       their length in pixels), where a plot without series has none. */
+    long ink = msk_plot_png_coloured_pixels(p);
+    CHECK(ink > 6 * 500);
+    const char *empty_lines = path_of("lines_no_series.png");
+    CHECK(msk_plot_lines(empty_lines, "no series", "x", "y", 0, NULL, &err) == MSK_OK);
+    CHECK(msk_plot_png_coloured_pixels(empty_lines) == 0);
+    printf("lines.png: %ld coloured pixels, without series: %ld\n", ink, msk_plot_png_coloured_pixels(empty_lines));
 
     /* Dynamic-audit style traces: tendon force over time, one flat series. */
     enum { T = 400 };
@@ -242,6 +250,7 @@ static void test_bars(void)
     CHECK(msk_plot_bars(p, "Per-muscle errors, scale 1.00", "RMSE (m)", M, cats, 2, groups, v, 2, thr, thr_labels,
                         &err) == MSK_OK);
     CHECK(png_is(p, msk_plot_bars_width(M, 2), MSK_PLOT_BARS_HEIGHT));
+    CHECK(msk_plot_png_coloured_pixels(p) > 183 * 100); /* 183 coloured bars */
 
     /* Few categories (horizontal names), negative values, no thresholds. */
     const char *few[4] = {"hip", "knee", "ankle", "subtalar"};
@@ -280,6 +289,8 @@ static void test_heatmap(void)
     CHECK(msk_plot_heatmap(p, "semimem_r: l_mt error over hip and knee flexion", "knee_angle_r (deg)",
                            "hip_flexion_r (deg)", NX, NY, -120, 10, -30, 70, v, "|l_mt error| (m)", &err) == MSK_OK);
     CHECK(png_is(p, MSK_PLOT_HEATMAP_WIDTH, MSK_PLOT_HEATMAP_HEIGHT));
+    /* Most of the plot area holds the colour map. */
+    CHECK(msk_plot_png_coloured_pixels(p) > MSK_PLOT_HEATMAP_WIDTH * MSK_PLOT_HEATMAP_HEIGHT / 4);
 
     /* Degenerate: constant values, a single cell, reversed axis. */
     double c[6] = {3, 3, 3, 3, 3, 3};

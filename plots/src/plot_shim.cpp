@@ -260,4 +260,22 @@ int msk_canvas_encode_png(const msk_canvas *c, unsigned char **data, size_t *siz
     }
 }
 
+long msk_plot_png_coloured_pixels(const char *path)
+{
+    try {
+        cv::Mat m = cv::imread(path, cv::IMREAD_COLOR);
+        if (m.empty()) return -1;
+        long n = 0;
+        for (int r = 0; r < m.rows; r++)
+            for (int c = 0; c < m.cols; c++) {
+                cv::Vec3b p = m.at<cv::Vec3b>(r, c);
+                int hi = std::max({p[0], p[1], p[2]}), lo = std::min({p[0], p[1], p[2]});
+                n += hi - lo > 64;
+            }
+        return n;
+    } catch (const std::exception &) {
+        return -1;
+    }
+}
+
 } // extern "C"

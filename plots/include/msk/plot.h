@@ -105,6 +105,11 @@ void msk_plot_format_tick(double v, double step, double maxabs, char *buf, size_
  * interpolated between 11 samples of matplotlib's viridis. */
 void msk_plot_viridis(double t, unsigned char rgb[3]);
 
+/* Pixels of a PNG file whose channels differ by more than 64 (coloured,
+ * not black, white or grey: the data of a plot, not its frame and text);
+ * -1 if the file cannot be read. For tests that a plot shows its data. */
+long msk_plot_png_coloured_pixels(const char *path);
+
 #ifdef __cplusplus
 }
 #endif

@@ -36,6 +36,47 @@ cmp -s "$tmp/s1.json" "$tmp/r/summary.json" || fail "same seed, different summar
 expect 0 "" v --weights "$tmp/w" --out "$tmp/r" --allow-partial --seed 9
 cmp -s "$tmp/s1.json" "$tmp/r/summary.json" && fail "another seed gives the same summary"
 
+# ---- the default thresholds: 2 mm (l_mt) and 3 mm (moment arms) -----------
+expect 0 "" "$validator" run --model "$model" --test-models 10 --poses 30 --weights "$tmp/w" --out "$tmp/rd" \
+    --allow-partial
+grep -q '"thresholds_mm": {"length_rmse": 2, "moment_arm_rmse": 3}' "$tmp/w/vetted.json" ||
+    fail "default thresholds: $(grep thresholds "$tmp/w/vetted.json")"
+
+# ---- the twin check: a mirrored copy of soleus_l as soleus_r differs from
+# it by exactly 0 at mirrored inputs; a perturbed copy does not ------------
+cp -r "$tmp/w" "$tmp/twin"
+/usr/bin/python3 - "$tmp/w/soleus_l.h5" "$tmp/twin/soleus_r.h5" <<'PY' || fail "cannot write the mirrored network"
+import shutil, sys
+import h5py
+import numpy as np
+src, dst = sys.argv[1:]
+shutil.copy(src, dst)
+def swap(s):
+    s = s.decode() if isinstance(s, bytes) else s
+    return s.replace("_l.", "_r.").replace("_l", "_r") if s.endswith("_l") or "_l." in s else s
+with h5py.File(dst, "r+") as f:
+    for name in ("input_names", "output_names"):
+        v = [swap(x) for x in f[name][()]]
+        del f[name]
+        f.create_dataset(name, data=np.array(v, dtype=h5py.string_dtype()))
+    f.attrs["muscle"] = "soleus_r"
+PY
+v --weights "$tmp/twin" --out "$tmp/rtw" --allow-partial 2>"$tmp/err" || fail "twin run: $(tail -1 "$tmp/err")"
+/usr/bin/python3 - "$tmp/rtw/summary.json" 0 <<'PY' || fail "twin check of an exact mirror: $(grep -o '"mirror_max_mm": {[^}]*}' "$tmp/rtw/summary.json" | head -3)"
+import json, sys
+s = {m["muscle"]: m for m in json.load(open(sys.argv[1]))["static_audit"]}
+mm = s["soleus_r"]["mirror_max_mm"]
+assert mm["length"] == 0 and mm["moment_arm"] == 0, mm
+PY
+"$perturb" "$tmp/twin/soleus_r.h5" w3 1.01 >/dev/null || fail "perturb_weights"
+v --weights "$tmp/twin" --out "$tmp/rtw" --allow-partial 2>"$tmp/err" || fail "perturbed twin run: $(tail -1 "$tmp/err")"
+/usr/bin/python3 - "$tmp/rtw/summary.json" <<'PY' || fail "twin check of a perturbed mirror: $(grep -o '"mirror_max_mm": {[^}]*}' "$tmp/rtw/summary.json" | head -3)"
+import json, sys
+s = {m["muscle"]: m for m in json.load(open(sys.argv[1]))["static_audit"]}
+mm = s["soleus_r"]["mirror_max_mm"]
+assert mm["length"] > 0.01 and mm["moment_arm"] > 0, mm
+PY
+
 # ---- a perturbed layer fails and leaves vetted.json ------------------------
 cp -r "$tmp/w" "$tmp/bad"
 "$perturb" "$tmp/bad/soleus_l.h5" w2 1.5 || fail "perturb_weights"

@@ -147,6 +147,12 @@ add_test(NAME kill_resume
                  $<TARGET_FILE:weights_equal>)
 set_tests_properties(kill_resume PROPERTIES ENVIRONMENT "MSK_SHARED=${MSK_SHARED}" TIMEOUT 600)
 
+# Two committed networks retrained from the default recipe, bit for bit.
+add_test(NAME retrain_committed
+         COMMAND ${BASH} ${CMAKE_CURRENT_SOURCE_DIR}/retrain_committed.sh $<TARGET_FILE:sampler> $<TARGET_FILE:trainer>
+                 $<TARGET_FILE:weights_equal> ${CMAKE_SOURCE_DIR}/weights/Hamner_modified)
+set_tests_properties(retrain_committed PROPERTIES ENVIRONMENT "MSK_SHARED=${MSK_SHARED}" TIMEOUT 600)
+
 # mpirun -n 2 sampler run / trainer run equal one process (skipped without mpirun).
 add_test(NAME mpi_equal
          COMMAND ${BASH} ${CMAKE_CURRENT_SOURCE_DIR}/mpi_equal.sh $<TARGET_FILE:sampler> $<TARGET_FILE:trainer>

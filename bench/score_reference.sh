@@ -19,17 +19,21 @@ for input in "$ref"/*.inputs.tsv; do
     m=$(basename "$input" .inputs.tsv)
     if [[ ! -e $weights/$m.h5 ]]; then echo "$m: no network in $weights, skipped" >&2; continue; fi
     "$trainer" eval --weights "$weights" --input "$input" --muscles "$m" >"$tmp/$m.tsv"
-    # RMSE per column of (ours - OpenSim), columns matched by position; the
-    # headers must agree.
-    paste "$tmp/$m.tsv" "$ref/$m.expected.tsv" | awk -F'\t' -v m="$m" '
-        NR == 1 { n = NF / 2; for (i = 1; i <= n; i++) if ($i != $(i + n)) { print "header mismatch: " $i " vs " $(i + n) > "/dev/stderr"; exit 1 }
-                  for (i = 1; i <= n; i++) name[i] = $i; next }
-        { for (i = 1; i <= n; i++) { d = $i - $(i + n); s[i] += d * d } rows++ }
+    # RMSE per column of (ours - OpenSim), columns matched by name: every
+    # reference column must be among ours (ours may have more: add_mag2_l's
+    # hip_rotation_l, which the reference's coordinate rule drops; its
+    # reference rows hold hip_rotation_l at 0, as trainer eval does).
+    paste "$tmp/$m.tsv" "$ref/$m.expected.tsv" | awk -F'\t' -v m="$m" -v nours="$(head -1 "$tmp/$m.tsv" | awk -F'\t' '{ print NF }')" '
+        NR == 1 { n = NF - nours
+                  for (i = 1; i <= nours; i++) at[$i] = i
+                  for (j = 1; j <= n; j++) { c = $(nours + j); if (!(c in at)) { print "no column " c " in trainer eval" > "/dev/stderr"; exit 1 } col[j] = at[c] }
+                  next }
+        { for (j = 1; j <= n; j++) { d = $(col[j]) - $(nours + j); s[j] += d * d } rows++ }
         END { printf "%s\t%.4f\t", m, 1000 * sqrt(s[1] / rows)
-              for (i = 2; i <= n; i++) printf "%s%.4f", (i > 2 ? "," : ""), 1000 * sqrt(s[i] / rows)
+              for (j = 2; j <= n; j++) printf "%s%.4f", (j > 2 ? "," : ""), 1000 * sqrt(s[j] / rows)
               printf "\n"
               printf "L\t%.6f\n", 1000 * sqrt(s[1] / rows) >> "/dev/fd/3"
-              for (i = 2; i <= n; i++) printf "R\t%.6f\n", 1000 * sqrt(s[i] / rows) >> "/dev/fd/3" }' 3>>"$tmp/all.txt"
+              for (j = 2; j <= n; j++) printf "R\t%.6f\n", 1000 * sqrt(s[j] / rows) >> "/dev/fd/3" }' 3>>"$tmp/all.txt"
 done
 summary() { # kind label published_median published_max
     sort -g <(awk -F'\t' -v k="$1" '$1 == k { print $2 }' "$tmp/all.txt") >"$tmp/$1.sorted"

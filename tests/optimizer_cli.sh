@@ -42,6 +42,39 @@ printf 'body\tx\ty\tz\nfemur_r\t1.2\t0.8\t1.2\n' >"$tmp/edge.tsv"
 expect 0 "" cap --weights "$weights" --scales "$tmp/edge.tsv" --out "$tmp/r_edge"
 ! grep -q "outside" "$tmp/err" || fail "the domain's edge counted outside: $(head -c 300 "$tmp/err")"
 
+# ---- --paper and --volumes: the models and their parameters -----------------
+printf 'muscle\tfactor\nsoleus_r\t1.2\n' >"$tmp/vol.tsv"
+expect 0 "" cap --weights "$weights" --paper --volumes "$tmp/vol.tsv" --out "$tmp/rp"
+/usr/bin/python3 - "$tmp/rp" <<'PY' || fail "--paper --volumes: $(tail -3 "$tmp/cmp")"
+import csv, sys
+d = sys.argv[1]
+rows = lambda f: list(csv.DictReader(open(f"{d}/{f}"), delimiter="\t"))
+models = {r["model"]: r for r in rows("models.tsv")}
+assert list(models) == ["generic", "uniform_0.85", "uniform_1.15", "sprint_optimised", "marathon_optimised",
+                        "generic+volumes"], list(models)
+# uniform factors: segment masses scale with s^3, so k_mass = s^3
+for s in (0.85, 1.15):
+    assert abs(float(models[f"uniform_{s:.2f}"]["k_mass"]) - s ** 3) < 1e-6, models[f"uniform_{s:.2f}"]
+# the paper's optimised bodies: 83.5 kg and 54.2 kg, 1.76 m (spec 8)
+assert abs(float(models["sprint_optimised"]["body_mass_kg"]) - 83.5) < 0.1
+assert abs(float(models["marathon_optimised"]["body_mass_kg"]) - 54.2) < 0.1
+assert abs(float(models["marathon_optimised"]["height_m"]) - 1.76) < 0.005
+p = {(r["model"], r["muscle"]): r for r in rows("parameters.tsv")}
+g, v = p[("generic", "soleus_r")], p[("generic+volumes", "soleus_r")]
+assert float(v["volume_factor"]) == 1.2 and abs(float(v["f_iso_N"]) / float(g["f_iso_N"]) - 1.2) < 1e-9, (g, v)
+assert float(p[("generic+volumes", "glut_med1_r")]["f_iso_N"]) == float(p[("generic", "glut_med1_r")]["f_iso_N"])
+c = [r for r in rows("capacity.tsv") if r["coordinate"] == "ankle_angle_r" and r["direction"] == "plantarflexion"]
+gen = {r["pose_deg"]: float(r["capacity_network_Nm"]) for r in c if r["model"] == "generic"}
+vol = {r["pose_deg"]: float(r["capacity_network_Nm"]) for r in c if r["model"] == "generic+volumes"}
+assert gen and all(vol[k] > gen[k] for k in gen), (gen, vol)
+PY
+
+# ---- vetted for another model: refused ------------------------------------------
+sed 's|</OpenSimDocument>|<!-- another file --></OpenSimDocument>|' "$model" >"$tmp/other.osim"
+cmp -s "$model" "$tmp/other.osim" && fail "could not make another model file"
+expect 1 "vetted for another model" "$optimizer" capacity --model "$tmp/other.osim" --poses 3 --weights "$weights" \
+    --out "$tmp/r_other"
+
 # ---- altered weights: refused, naming the muscle ------------------------------
 mkdir -p "$tmp/w"
 cp "$weights"/*.h5 "$weights"/vetted.json "$tmp/w/"

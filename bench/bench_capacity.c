@@ -35,7 +35,7 @@ int main(int argc, char **argv)
     msk_plan plan;
     for (int i = 0; i < 3 * g->nbody; i++) f[i] = 1;
     double t0 = now();
-    if (msk_muscle_read_parameters(params, g, sigma, NULL, &err) || cap_networks_load(&nets, g, model_path, weights, &err) ||
+    if (msk_muscle_read_parameters(params, g, sigma, NULL, NULL, &err) || cap_networks_load(&nets, g, model_path, weights, &err) ||
         cap_model_build(&gen, g, &nets, "generic", f, NULL, sigma, &err) || msk_plan_load(&plan, NULL, g, &err)) {
         fprintf(stderr, "%s\n", err.message);
         return 1;

@@ -106,9 +106,17 @@ static int run_capacity(const char *const *opt, msk_error *err)
         msk_error_set(err, "out of memory");
         goto done;
     }
-    if (msk_muscle_read_parameters(opt[OPT_MUSCLE_PARAMETERS] ? opt[OPT_MUSCLE_PARAMETERS] : params_path, g, sigma,
-                                   NULL, err))
+    const char *params = opt[OPT_MUSCLE_PARAMETERS] ? opt[OPT_MUSCLE_PARAMETERS] : params_path;
+    unsigned char *defaulted = malloc((size_t)g->nmuscle + 1);
+    if (!defaulted || msk_muscle_read_parameters(params, g, sigma, NULL, defaulted, err)) {
+        if (!defaulted) msk_error_set(err, "out of memory");
+        free(defaulted);
         goto done;
+    }
+    char note[2048];
+    if (msk_muscle_defaults_note(g, defaulted, params, note, sizeof note))
+        fprintf(stderr, "optimizer capacity: warning: %s\n", note);
+    free(defaulted);
     if (cap_networks_load(&nets, g, opt[OPT_MODEL], opt[OPT_WEIGHTS], err)) goto done;
     nets.allow_extrapolation = opt[OPT_ALLOW_EXTRAPOLATION] != NULL;
     if (msk_plan_load(&plan, NULL, g, err)) goto done;
@@ -172,6 +180,13 @@ static int run_capacity(const char *const *opt, msk_error *err)
         }
         int mus[CAP_MAX_MUSCLES];
         int n = cap_crossing(g, dof_coord[k], mus, CAP_MAX_MUSCLES);
+        if (n == 0) {
+            const char *why = g->coords[dof_coord[k]].locked ? "the coordinate is locked" : "no muscle crosses it";
+            dof_ok[k] = 0;
+            fprintf(f, "%s\t-\t%s\n", cap_dofs[k].coord, why);
+            fprintf(stderr, "optimizer capacity: %s skipped: %s\n", cap_dofs[k].coord, why);
+            continue;
+        }
         for (int j = 0; j < n && j < CAP_MAX_MUSCLES; j++)
             if (!nets.net[mus[j]]) {
                 dof_ok[k] = 0;

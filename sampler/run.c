@@ -208,8 +208,19 @@ static int select_muscles(run_state *s, msk_error *err)
     }
     s->jobs = calloc((size_t)m->nmuscle + 1, sizeof *s->jobs);
     if (!status && !s->jobs) status = msk_error_set(err, "out of memory");
-    for (int i = 0; i < m->nmuscle && !status; i++)
-        if (chosen[i]) status = setup_job(s, &s->jobs[s->njob++], i, err);
+    /* A muscle whose path no sampled coordinate moves (its coordinates all
+       locked, say) has a constant length: no samples, no network. Left
+       out with a note when all muscles are sampled, an error when listed. */
+    for (int i = 0; i < m->nmuscle && !status; i++) {
+        if (!chosen[i]) continue;
+        if (m->muscles[i].ncoord == 0 && !s->opt->muscles) {
+            if (s->rank == 0)
+                fprintf(stderr, "sampler run: note: muscle '%s' is left out: no unlocked coordinate moves its path\n",
+                        MSK_NAME(m, m->muscles[i].name));
+            continue;
+        }
+        status = setup_job(s, &s->jobs[s->njob++], i, err);
+    }
     free(chosen);
     if (!status && s->njob == 0) status = msk_error_set(err, "--muscles: no muscle selected");
     return status;

@@ -142,4 +142,36 @@ printf 'body\tx\ty\tz\nnobody\t1\t1\t1\n' >"$tmp/badscale.tsv"
 expect 1 "badscale.tsv" "$sampler" scale --model "$model" --scales "$tmp/badscale.tsv" --out "$tmp/x.osim"
 [[ ! -e $tmp/x.osim ]] || fail "scale wrote output despite an error"
 
+# ---- other OpenSim models: a plan derived from the model ---------------------
+# gait10dof18musc and gait2392 have no arms, so the paper's plan (its groups
+# name humerus_r ...) does not fit: one factor group per body, the paper's
+# running range for coordinates of its names, the model's own range else.
+others=$shared/models/opensim-models
+printf 'samples 1 200\nsamples 2 200\nsamples 3 200\n' >"$tmp/small.plan"
+for m in gait10dof18musc gait2392_millard2012muscle; do
+    expect 0 "" "$sampler" run --model "$others/$m.osim" --models 4 --plan "$tmp/small.plan" --out "$tmp/$m.h5"
+    h5dump -a plan "$tmp/$m.h5" >"$tmp/plan.txt" || fail "$m: no plan attribute"
+    grep -q "group femur_r femur_r" "$tmp/plan.txt" || fail "$m: derived plan without a femur_r group: $(head -c 400 "$tmp/plan.txt")"
+    grep -q "group humerus_r" "$tmp/plan.txt" && fail "$m: derived plan names humerus_r"
+    grep -q "range hip_flexion_r -0.52359877559829882 1.2217304763960306 rad" "$tmp/plan.txt" ||
+        fail "$m: hip_flexion_r not the running range (-30..70 deg)"
+done
+grep -q "range pelvis_tx -5 5" "$tmp/plan.txt" || fail "gait2392: pelvis_tx not its own range (-5..5 m)"
+# A locked coordinate holds its value: never a muscle's coordinate, never
+# sampled; a muscle only it moves (vasti_r, bifemsh_r) is left out, named.
+line=$(grep -n '<Coordinate name="knee_angle_r"' "$others/gait10dof18musc.osim" | cut -d: -f1)
+awk -v from="$line" 'NR > from && !done && /<locked>false<\/locked>/ { sub(/false/, "true"); done = 1 } { print }' \
+    "$others/gait10dof18musc.osim" >"$tmp/locked.osim"
+expect 0 "" "$sampler" info --model "$tmp/locked.osim"
+grep -Eq $'^vasti_r\t([^\t]+\t){5}-\t' "$tmp/out" || fail "locked knee: vasti_r still has coordinates: $(grep '^vasti_r' "$tmp/out")"
+grep -Eq $'^hamstrings_r\t([^\t]+\t){5}hip_flexion_r\t' "$tmp/out" ||
+    fail "locked knee: hamstrings_r: $(grep '^hamstrings_r' "$tmp/out")"
+expect 0 "" "$sampler" run --model "$tmp/locked.osim" --models 4 --plan "$tmp/small.plan" --out "$tmp/locked.h5"
+grep -q "muscle 'vasti_r' is left out: no unlocked coordinate moves its path" "$tmp/err" ||
+    fail "locked knee: vasti_r not named as left out: $(cat "$tmp/err")"
+h5dump -a plan "$tmp/locked.h5" | grep -q "range knee_angle_r" && fail "locked knee_angle_r has a sampling range"
+h5dump -n "$tmp/locked.h5" | grep -q "/muscles/vasti_r" && fail "locked knee: vasti_r sampled"
+expect 1 "muscle 'vasti_r' spans 0 coordinates" "$sampler" run --model "$tmp/locked.osim" --models 4 \
+    --plan "$tmp/small.plan" --muscles vasti_r --out "$tmp/locked_vasti.h5"
+
 summary

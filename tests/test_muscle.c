@@ -228,7 +228,7 @@ static void test_read_parameters(const msk_model *g, double *sigma)
     msk_error err;
     test_shared_path(path, sizeof path, "reference/muscle_parameters.tsv");
     double *slow = calloc((size_t)g->nmuscle, sizeof *slow);
-    int st = msk_muscle_read_parameters(path, g, sigma, slow, &err);
+    int st = msk_muscle_read_parameters(path, g, sigma, slow, NULL, &err);
     TEST_CHECK(st == MSK_OK, "%s", err.message);
     if (st) exit(test_finish("test_muscle"));
     int i = msk_model_muscle(g, "glut_med1_r"), j = msk_model_muscle(g, "soleus_l");
@@ -273,7 +273,7 @@ static void test_read_parameters(const msk_model *g, double *sigma)
         }
         fclose(f);
         double *s2 = calloc((size_t)g->nmuscle, sizeof *s2);
-        st = msk_muscle_read_parameters(tmp, g, s2, NULL, &err);
+        st = msk_muscle_read_parameters(tmp, g, s2, NULL, NULL, &err);
         TEST_CHECK(st == MSK_FAIL && strstr(err.message, cases[c].expect) && strstr(err.message, tmp),
                    "%s row: %s", cases[c].what, st ? err.message : "accepted");
         free(s2);

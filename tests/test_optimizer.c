@@ -86,7 +86,7 @@ int main(void)
     CHECK(g != NULL);
     if (!g) return check_report("test_optimizer");
     double *sigma = malloc(sizeof *sigma * (size_t)g->nmuscle), *f = malloc(sizeof *f * (size_t)g->nbody * 3);
-    CHECK(msk_muscle_read_parameters(params, g, sigma, NULL, &err) == MSK_OK);
+    CHECK(msk_muscle_read_parameters(params, g, sigma, NULL, NULL, &err) == MSK_OK);
     cap_networks nets;
     if (cap_networks_load(&nets, g, model_path, weights, &err)) {
         fprintf(stderr, "%s\n", err.message);

@@ -39,6 +39,20 @@ void dynamics_collect_stats(void *mem, dynamics_solver_stats *st)
     CVodeGetNumNonlinSolvConvFails(mem, &v), st->conv_fails = v;
 }
 
+/* Specific tensions of g's muscles; those the table lacks take the
+ * defaults, named in one warning line. */
+static int read_muscle_parameters(const char *tsv, const msk_model *g, double *sigma, msk_error *err)
+{
+    unsigned char *defaulted = malloc((size_t)g->nmuscle + 1);
+    if (!defaulted) return msk_error_set(err, "out of memory");
+    int status = msk_muscle_read_parameters(tsv, g, sigma, NULL, defaulted, err);
+    char note[2048];
+    if (!status && msk_muscle_defaults_note(g, defaulted, tsv, note, sizeof note))
+        fprintf(stderr, "validator: dynamic audit: warning: %s\n", note);
+    free(defaulted);
+    return status;
+}
+
 static double now_seconds(void)
 {
     struct timespec ts;
@@ -391,8 +405,29 @@ typedef struct excitation_map {
 static double excitation_from_sprint(void *user, int muscle, double t)
 {
     const excitation_map *x = user;
+    if (x->column[muscle] < 0) return DYNAMICS_DEFAULT_EXCITATION;
     double tau = x->t0 + (t - x->motion_t0) * x->scale;
     return msk_motion_eval(x->sprint, x->column[muscle], tau, NULL, NULL);
+}
+
+int dynamics_excitation_columns(const msk_motion *sprint, const msk_model *g, int *column, const char *what)
+{
+    char list[2048];
+    size_t used = 0;
+    int missing = 0;
+    list[0] = '\0';
+    for (int i = 0; i < g->nmuscle; i++) {
+        char col[256];
+        snprintf(col, sizeof col, "%s/activation", MSK_NAME(g, g->muscles[i].name));
+        if ((column[i] = msk_motion_column(sprint, col)) >= 0) continue;
+        if (used < sizeof list)
+            used += (size_t)snprintf(list + used, sizeof list - used, "%s%s", missing ? ", " : "", MSK_NAME(g, g->muscles[i].name));
+        missing++;
+    }
+    if (missing)
+        fprintf(stderr, "validator: %s: warning: %d muscles have no excitation in the sprint motion and take %g: %s\n",
+                what, missing, DYNAMICS_DEFAULT_EXCITATION, list);
+    return missing;
 }
 
 static void model_factors(const msk_model *g, int t, uint64_t seed, double *f)
@@ -524,7 +559,7 @@ int dynamics_kinematic_config(const msk_model *g, const char *weights_dir, const
         goto done;
     }
     for (int i = 0; i < nf; i++) ones[i] = 1.0;
-    if (msk_muscle_read_parameters(tsv, g, sigma, NULL, err)) goto done;
+    if (read_muscle_parameters(tsv, g, sigma, err)) goto done;
     /* Motions: both are needed for the excitations (sprint = second). */
     for (int k = 0; k < DYNAMICS_NMOTION; k++) {
         if (!(motions[k] = msk_motion_read(motion_paths[k], g, err))) goto done;
@@ -533,15 +568,8 @@ int dynamics_kinematic_config(const msk_model *g, const char *weights_dir, const
         r->motion_duration[k] = msk_motion_duration(motions[k]);
     }
     const msk_motion *sprint = motions[1];
-    for (int i = 0; i < nm; i++) {
-        char col[256];
-        snprintf(col, sizeof col, "%s/activation", MSK_NAME(g, g->muscles[i].name));
-        if ((column[i] = msk_motion_column(sprint, col)) < 0) {
-            msk_error_set(err, "%s: no column '%s' for the excitations", motion_paths[1], col);
-            goto done;
-        }
-        msk_muscle_params_from_model(g, i, &base[i]);
-    }
+    dynamics_excitation_columns(sprint, g, column, "dynamic audit");
+    for (int i = 0; i < nm; i++) msk_muscle_params_from_model(g, i, &base[i]);
     /* Networks, the compared muscles and their coordinates. */
     unsigned char *coord_used = calloc((size_t)g->ncoord, 1);
     if (!coord_used) {

@@ -56,6 +56,15 @@ typedef struct dynamics_network {
  * domain. */
 int dynamics_network_outside(const dynamics_network *n, const double *factors, const double *q);
 
+/* Excitation of a muscle the sprint motion has no `<muscle>/activation`
+ * column for (models other than Hamner_modified): constant. */
+#define DYNAMICS_DEFAULT_EXCITATION 0.1
+
+/* The sprint motion's excitation column of every muscle of g into column
+ * (-1 where it has none: DYNAMICS_DEFAULT_EXCITATION, and one warning line
+ * on stderr, prefixed by `what`, names those muscles). */
+int dynamics_excitation_columns(const msk_motion *sprint, const msk_model *g, int *column, const char *what);
+
 /* Excitation of model muscle `muscle` at time t. */
 typedef double (*dynamics_excitation_fn)(void *user, int muscle, double t);
 

@@ -30,6 +30,20 @@
 
 enum { PASSIVE_DAMPING = 0, PASSIVE_LIMIT, PASSIVE_MTP };
 
+/* Specific tensions of g's muscles; those the table lacks take the
+ * defaults, named in one warning line. */
+static int read_muscle_parameters(const char *tsv, const msk_model *g, double *sigma, msk_error *err)
+{
+    unsigned char *defaulted = malloc((size_t)g->nmuscle + 1);
+    if (!defaulted) return msk_error_set(err, "out of memory");
+    int status = msk_muscle_read_parameters(tsv, g, sigma, NULL, defaulted, err);
+    char note[2048];
+    if (!status && msk_muscle_defaults_note(g, defaulted, tsv, note, sizeof note))
+        fprintf(stderr, "validator: skeleton audit: warning: %s\n", note);
+    free(defaulted);
+    return status;
+}
+
 static double now_seconds(void)
 {
     struct timespec ts;
@@ -81,6 +95,7 @@ typedef struct run_ctx {
 static double excitation(const setup *S, int i, double t)
 {
     if (S->c->zero_muscles) return 0.0;
+    if (S->column[i] < 0) return DYNAMICS_DEFAULT_EXCITATION;
     double e = msk_motion_eval(S->sprint, S->column[i], t, NULL, NULL);
     return e < 0 ? 0 : (e > 1 ? 1 : e);
 }
@@ -363,10 +378,7 @@ static int read_limits(const char *path, const msk_model *m, const unsigned char
     for (int r = 0; r < t->nrow && !status; r++) {
         const char *name = t->cells[(size_t)r * t->ncol + ci[0]];
         int k = msk_model_coordinate(m, name);
-        if (k < 0) {
-            status = msk_error_set(err, "%s:%d: '%s' is not a coordinate of the model", path, t->line[r], name);
-            break;
-        }
+        if (k < 0) continue; /* the table's other coordinates (another model's): no limit torque here */
         if (!is_free[k]) {
             status = msk_error_set(err, "%s:%d: '%s' is welded with the pelvis", path, t->line[r], name);
             break;
@@ -477,7 +489,7 @@ int skeleton_audit_config(const msk_model *g, const char *weights_dir, const cha
         goto done;
     }
     for (int i = 0; i < 3 * g->nbody; i++) factors[i] = 1.0;
-    if (msk_muscle_read_parameters(params_tsv, g, sigma, NULL, err)) goto done;
+    if (read_muscle_parameters(params_tsv, g, sigma, err)) goto done;
     if (!(sprint = msk_motion_read(sprint_motion, g, err))) goto done;
     const char *base = strrchr(sprint_motion, '/');
     snprintf(r->motion_name, sizeof r->motion_name, "%s", base ? base + 1 : sprint_motion);
@@ -485,13 +497,8 @@ int skeleton_audit_config(const msk_model *g, const char *weights_dir, const cha
     r->t0 = sprint->time[0];
     r->t1 = duration > 0 ? r->t0 + duration : sprint->time[sprint->nrow - 1];
     for (int k = 0; k < ns; k++) r->time[k] = k == ns - 1 ? r->t1 : r->t0 + (r->t1 - r->t0) * k / (ns - 1);
+    dynamics_excitation_columns(sprint, g, column, "skeleton audit");
     for (int i = 0; i < nm; i++) {
-        char col[256];
-        snprintf(col, sizeof col, "%s/activation", MSK_NAME(g, g->muscles[i].name));
-        if ((column[i] = msk_motion_column(sprint, col)) < 0) {
-            msk_error_set(err, "%s: no column '%s' for the excitations", sprint_motion, col);
-            goto done;
-        }
         msk_muscle_params base_params;
         msk_muscle_params_from_model(g, i, &base_params);
         msk_muscle_scale_params(&base_params, 1.0, 1.0, 1.0, sigma[i], &params[i], NULL, NULL);

@@ -1,6 +1,7 @@
 /* muscle.c - De Groote 2016 muscle-tendon dynamics, activation dynamics and
  * scaled muscle parameters (msk/muscle.h). */
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -232,7 +233,7 @@ void msk_muscle_scale_params(const msk_muscle_params *g, double lambda, double k
 }
 
 int msk_muscle_read_parameters(const char *path, const msk_model *m, double *sigma, double *slow_twitch,
-                               msk_error *err)
+                               unsigned char *defaulted, msk_error *err)
 {
     msk_tsv *t = msk_tsv_read(path, err);
     if (!t) return MSK_FAIL;
@@ -273,14 +274,35 @@ int msk_muscle_read_parameters(const char *path, const msk_model *m, double *sig
         if (sigma) sigma[i] = s * 1e6;
         if (slow_twitch) slow_twitch[i] = st;
     }
-    for (int i = 0; i < m->nmuscle; i++)
-        if (row_of[i] < 0) {
+    for (int i = 0; i < m->nmuscle; i++) {
+        if (defaulted) defaulted[i] = row_of[i] < 0;
+        if (row_of[i] >= 0) continue;
+        if (!defaulted) {
             msk_error_set(err, "%s: no row for muscle '%s'", path, MSK_NAME(m, m->muscles[i].name));
             goto done;
         }
+        if (sigma) sigma[i] = MSK_MUSCLE_DEFAULT_SIGMA;
+        if (slow_twitch) slow_twitch[i] = MSK_MUSCLE_DEFAULT_SLOW_TWITCH;
+    }
     status = MSK_OK;
 done:
     free(row_of);
     msk_tsv_destroy(t);
     return status;
+}
+
+int msk_muscle_defaults_note(const msk_model *m, const unsigned char *defaulted, const char *path, char *buf,
+                             size_t size)
+{
+    int n = 0;
+    for (int i = 0; i < m->nmuscle; i++) n += defaulted[i] != 0;
+    buf[0] = '\0';
+    if (!n) return 0;
+    size_t used = (size_t)snprintf(buf, size, "%d muscles not in %s take the default specific tension %g MPa and "
+                                   "slow-twitch ratio %g:", n, path, MSK_MUSCLE_DEFAULT_SIGMA * 1e-6,
+                                   MSK_MUSCLE_DEFAULT_SLOW_TWITCH);
+    for (int i = 0, k = 0; i < m->nmuscle && used < size; i++)
+        if (defaulted[i]) used += (size_t)snprintf(buf + used, size - used, "%s %s", k++ ? "," : "",
+                                                   MSK_NAME(m, m->muscles[i].name));
+    return n;
 }

@@ -205,8 +205,13 @@ static int candidate_coordinates(const msk_model *m, const msk_muscle *mu,
         for (int a = 0; pt->type == MSK_POINT_MOVING && a < 3; a++)
             if (pt->move_coord[a] >= 0) cand[pt->move_coord[a]] = 1;
     }
+    /* A locked coordinate holds its value (OpenSim's Coordinate locked):
+       never one of a muscle's coordinates, never sampled. */
     int n = 0;
-    for (int k = 0; k < m->ncoord; k++) n += cand[k];
+    for (int k = 0; k < m->ncoord; k++) {
+        if (m->coords[k].locked) cand[k] = 0;
+        n += cand[k];
+    }
     return n;
 }
 

@@ -236,6 +236,66 @@ static int write_text(msk_plan *p, const msk_model *m, msk_error *err)
     return buf ? MSK_OK : msk_error_set(err, "out of memory");
 }
 
+/* 1 when every body and coordinate the built-in (paper's) plan names is in
+ * m: then it is the base plan, else one derived from m. */
+static int default_plan_fits(const msk_model *m)
+{
+    char *text = strdup(msk_plan_default_text), *save = NULL;
+    int fits = text != NULL;
+    for (char *line = text ? strtok_r(text, "\n", &save) : NULL; line && fits; line = strtok_r(NULL, "\n", &save)) {
+        char *hash = strchr(line, '#');
+        if (hash) *hash = '\0';
+        char *w[MAX_WORDS];
+        int n = split_words(line, w);
+        if (n >= 3 && strcmp(w[0], "group") == 0)
+            for (int i = 2; i < n; i++) fits &= msk_model_body(m, w[i]) > 0;
+        if (n == 5 && strcmp(w[0], "range") == 0) {
+            int matched = 0;
+            for (int k = 0; k < m->ncoord; k++) matched |= name_matches(w[1], MSK_NAME(m, m->coords[k].name));
+            fits &= matched;
+        }
+    }
+    free(text);
+    return fits;
+}
+
+/* The plan of a model the paper's plan does not fit: its defaults for
+ * models, factors and samples; one factor group per body, named after it;
+ * every unlocked coordinate sampled over the paper's running range where
+ * it has one of those names, else over the model's own range. */
+static void derive_plan(msk_plan *p, const msk_model *m, msk_error *err, int *status)
+{
+    plan_reader r = {"built-in plan", 0, 1, m};
+    char *text = strdup(msk_plan_default_text);
+    /* models, factors, samples of the built-in plan; groups and ranges below */
+    char *save = NULL;
+    for (char *line = text ? strtok_r(text, "\n", &save) : NULL; line && !*status; line = strtok_r(NULL, "\n", &save)) {
+        r.line++;
+        char *w[MAX_WORDS];
+        char *hash = strchr(line, '#');
+        if (hash) *hash = '\0';
+        int n = split_words(line, w);
+        if (n > 0 && strcmp(w[0], "group") != 0 && strcmp(w[0], "range") != 0) *status = directive(&r, p, w, n, err);
+    }
+    free(text);
+    if (!text && !*status) *status = msk_error_set(err, "out of memory");
+    for (int b = 1; b < m->nbody && !*status; b++) {
+        char *names = NULL, **grown = realloc(p->group_names, sizeof *grown * (size_t)(p->ngroup + 1));
+        if (grown) {
+            p->group_names = grown;
+            names = strdup(MSK_NAME(m, m->bodies[b].name));
+        }
+        if (!names) {
+            *status = msk_error_set(err, "out of memory");
+            break;
+        }
+        p->group_names[p->ngroup] = names;
+        p->body_group[b] = p->ngroup++;
+    }
+    msk_plan_default_ranges(m, p->range_lo, p->range_hi);
+    for (int k = 0; k < m->ncoord; k++) p->has_range[k] = !m->coords[k].locked;
+}
+
 int msk_plan_load(msk_plan *p, const char *path, const msk_model *m, msk_error *err)
 {
     memset(p, 0, sizeof *p);
@@ -250,7 +310,9 @@ int msk_plan_load(msk_plan *p, const char *path, const msk_model *m, msk_error *
     }
     for (int b = 0; b < m->nbody; b++) p->body_group[b] = -1;
     plan_reader r = {"built-in plan", 0, 1, m};
-    int status = parse_text(&r, p, text, err);
+    int status = MSK_OK;
+    if (default_plan_fits(m)) status = parse_text(&r, p, text, err);
+    else derive_plan(p, m, err, &status);
     free(text);
     if (status == MSK_OK && path) {
         text = read_text(path, err);
@@ -292,6 +354,7 @@ void msk_plan_coordinate_ranges(const msk_plan *p, const msk_model *m, double *l
     for (int k = 0; k < m->ncoord; k++) {
         lo[k] = p && p->has_range[k] ? p->range_lo[k] : m->coords[k].range[0];
         hi[k] = p && p->has_range[k] ? p->range_hi[k] : m->coords[k].range[1];
+        if (m->coords[k].locked) lo[k] = hi[k] = m->coords[k].default_value;
     }
 }
 

@@ -141,14 +141,28 @@ void msk_muscle_scale_params(const msk_muscle_params *generic, double lambda, do
                              double c_m, double sigma, msk_muscle_params *scaled,
                              double *volume, double *mass);
 
+/* Defaults for a muscle the parameter table does not list: 0.6 MPa
+ * (60 N/cm^2, the value OpenSim's models commonly assume) and half slow
+ * twitch fibres. */
+#define MSK_MUSCLE_DEFAULT_SIGMA 0.6e6
+#define MSK_MUSCLE_DEFAULT_SLOW_TWITCH 0.5
+
 /* Reads `muscle  specific_tension_MPa  slow_twitch_ratio` (header row,
  * tab-separated, ../shared/reference/muscle_parameters.tsv) for every muscle
  * of m: sigma[i] in Pa (the file's MPa x 1e6), slow_twitch[i] in 0..1 (either
- * array may be NULL). Rows for muscles not in m are ignored; a model muscle
- * missing from the file, a duplicate row, a non-positive tension or a ratio
- * outside [0, 1] is an error naming file and line (or the muscle). */
+ * array may be NULL). Rows for muscles not in m are ignored; a duplicate row,
+ * a non-positive tension or a ratio outside [0, 1] is an error naming file
+ * and line. A model muscle missing from the file takes the defaults above
+ * and is flagged in defaulted[i] (nmuscle entries); with defaulted NULL it
+ * is an error naming the muscle. */
 int msk_muscle_read_parameters(const char *path, const msk_model *m, double *sigma,
-                               double *slow_twitch, msk_error *err);
+                               double *slow_twitch, unsigned char *defaulted, msk_error *err);
+
+/* "N muscles not in FILE take the default specific tension 0.6 MPa and
+ * slow-twitch ratio 0.5: a, b, ..." into buf (one line, cut to size), or ""
+ * when none is defaulted; returns the number defaulted. */
+int msk_muscle_defaults_note(const msk_model *m, const unsigned char *defaulted, const char *path, char *buf,
+                             size_t size);
 
 #ifdef __cplusplus
 }

@@ -99,4 +99,7 @@ expect 1 "no vetted.json" cap --weights "$tmp/w" --out "$tmp/r4"
 head -c 3000 "$weights/vetted.json" >"$tmp/w/vetted.json"
 expect 1 "not a morphosim vetted.json" cap --weights "$tmp/w" --out "$tmp/r5"
 
+# --help ends with a newline (it must not run into the prompt)
+[[ $("$optimizer" --help | tail -c 1 | od -An -c | tr -d ' ') == '\n' ]] || fail "--help does not end with a newline"
+
 summary

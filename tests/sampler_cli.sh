@@ -174,4 +174,7 @@ h5dump -n "$tmp/locked.h5" | grep -q "/muscles/vasti_r" && fail "locked knee: va
 expect 1 "muscle 'vasti_r' spans 0 coordinates" "$sampler" run --model "$tmp/locked.osim" --models 4 \
     --plan "$tmp/small.plan" --muscles vasti_r --out "$tmp/locked_vasti.h5"
 
+# --help ends with a newline (it must not run into the prompt)
+[[ $("$sampler" --help | tail -c 1 | od -An -c | tr -d ' ') == '\n' ]] || fail "--help does not end with a newline"
+
 summary

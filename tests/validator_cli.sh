@@ -94,4 +94,7 @@ echo "not a network" >"$tmp/foreign/soleus_l.h5"
 expect 1 "foreign/soleus_l.h5" v --weights "$tmp/foreign" --out "$tmp/rf"
 cp "$tmp/d.h5" "$tmp/foreign/soleus_l.h5"   # an HDF5 file of another kind
 expect 1 "foreign/soleus_l.h5.*format" v --weights "$tmp/foreign" --out "$tmp/rf"
+# --help ends with a newline (it must not run into the prompt)
+[[ $("$validator" --help | tail -c 1 | od -An -c | tr -d ' ') == '\n' ]] || fail "--help does not end with a newline"
+
 summary

@@ -36,6 +36,7 @@
 #include "msk/progress.h"
 #include "msk/ranks.h"
 #include "msk/sha256.h"
+#include "msk/tsv.h"
 #include "msk/weights.h"
 #include "train.h"
 #include "trainer.h"
@@ -81,6 +82,7 @@ struct run_state {
                                   then the kept muscles in dataset order    */
     double total_cost, done_cost;
     int ntrain, ndone, nskipped, nkept;
+    int nrerecorded;           /* kept networks whose records were rewritten */
     int nmine;                 /* muscles this rank trains                 */
     int threads;
     double start, train_start, interval;
@@ -256,9 +258,11 @@ static int rerecord(run_state *s, job *j, msk_error *err)
                  copy_name(m->model_sha256, sizeof m->model_sha256, model_sha, "model sha256", err) ||
                  msk_weights_save(j->path, n, m, err);
     msk_mlp_destroy(n);
-    if (!status)
+    if (!status) {
+        s->nrerecorded++;
         fprintf(stderr, "trainer run: %s: network kept, its records now name %s (sha256 %.12s...)\n", j->mu->name,
                 dataset_file, s->sha);
+    }
     return status;
 }
 
@@ -644,6 +648,39 @@ static int write_summary(const run_state *s, const char *name, void (*emit)(cons
     return status;
 }
 
+/* 1 when nothing was trained or re-recorded and OUT's summaries already
+ * describe these networks (the same muscles in the same order, the same
+ * dataset): they are kept, so an up-to-date directory stays byte for byte
+ * what it was (the committed weights, for one). */
+static int summaries_current(const run_state *s)
+{
+    if (s->ntrain > 0 || s->nrerecorded > 0) return 0;
+    char *tsv = trainer_weights_path(s->o->out_dir, "training.tsv");
+    char *json = trainer_weights_path(s->o->out_dir, "training.json");
+    int same = 0;
+    msk_error e;
+    msk_tsv *t = NULL;
+    size_t size;
+    char *text = NULL;
+    if (tsv && json) {
+        tsv[strlen(tsv) - 3] = '\0'; /* drop the ".h5" */
+        json[strlen(json) - 3] = '\0';
+        t = msk_tsv_read(tsv, &e);
+        text = t ? msk_read_file(json, &size, &e) : NULL;
+    }
+    if (t && text && t->nrow == s->njob && msk_tsv_column(t, "muscle") == 0) {
+        char want[96];
+        snprintf(want, sizeof want, "\"dataset_sha256\": \"%s\"", s->sha);
+        same = strstr(text, want) != NULL;
+        for (int k = 0; k < s->njob && same; k++) same = strcmp(t->cells[(size_t)k * t->ncol], s->jobs[k].mu->name) == 0;
+    }
+    msk_tsv_destroy(t);
+    free(text);
+    free(tsv);
+    free(json);
+    return same;
+}
+
 /* ---- the run --------------------------------------------------------------- */
 static void cleanup(run_state *s)
 {
@@ -689,8 +726,10 @@ int trainer_run(const trainer_run_options *o, msk_error *err)
     }
     if (!status) status = add_kept(&s, err);
     double wall = msk_seconds() - s.start;
-    if (!status) status = write_summary(&s, "training.json", write_json, wall, err);
-    if (!status) status = write_summary(&s, "training.tsv", write_tsv, wall, err);
+    int keep = !status && summaries_current(&s);
+    if (!status && !keep) status = write_summary(&s, "training.json", write_json, wall, err);
+    if (!status && !keep) status = write_summary(&s, "training.tsv", write_tsv, wall, err);
+    if (keep) fprintf(stderr, "trainer run: nothing trained or re-recorded: training.json and training.tsv kept\n");
     if (!status)
         fprintf(stderr, "trainer run: %d muscles trained, %d skipped, %.1f s; summary of %d in %s%straining.json\n",
                 s.ntrain, s.nskipped, wall, s.njob, o->out_dir,

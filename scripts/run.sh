@@ -3,8 +3,9 @@
 # `morphosim run` on ../shared/models/Hamner_modified.osim, i.e. sampler ->
 # trainer -> validator -> optimizer capacity into data/, weights/ and
 # reports/ (stages whose outputs are current are skipped; the trainer keeps
-# existing networks only when they were trained on a dataset with the same
-# SHA-256, which includes the model path string, else it retrains: ~30 min).
+# every network whose samples are unchanged, identified by their SHA-256
+# whatever folder the clone is in, so the committed networks are kept and the
+# job takes minutes; a changed network's samples mean retraining it).
 # Set-up output goes to stderr.
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -8,8 +8,9 @@ passes=0
 
 fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
 
-# expect STATUS REGEX CMD...: exit status STATUS; for non-zero statuses stderr
-# must be exactly one line matching REGEX (empty REGEX: not checked).
+# expect STATUS REGEX CMD...: exit status STATUS; for an error (1) stderr must
+# be exactly one line matching REGEX, for a usage error (2) its first line
+# must match (the usage text follows; empty REGEX: not checked).
 expect() {
     local want=$1 regex=$2
     shift 2
@@ -24,6 +25,11 @@ expect() {
         lines=$(wc -l <"$tmp/err")
         if [[ $want == 1 && $lines != 1 ]]; then
             fail "$* -> $lines lines on stderr, expected 1: $(head -c 500 "$tmp/err")"
+            return
+        fi
+        # usage errors: the message comes first (the usage text may follow)
+        if [[ $want == 2 ]] && ! head -1 "$tmp/err" | grep -Eq -- "$regex"; then
+            fail "$* -> the first stderr line does not match /$regex/: $(head -c 500 "$tmp/err")"
             return
         fi
         if ! grep -Eq -- "$regex" "$tmp/err"; then

@@ -119,9 +119,45 @@ L=$(line_of '<objects />' "$W")
 variant path_wrap "${L}s|<objects />|<objects>\n<PathWrap name=\"pw\"><wrap_object>cyl</wrap_object></PathWrap>\n</objects>|" &&
     bad path_wrap $((L + 1)) "muscle '[^']+': path wrap PathWrap 'pw' is not supported"
 
+# Constraints: an enforced CoordinateCouplerConstraint with one independent
+# coordinate is read; other constraints are refused unless not enforced
+# (<isEnforced>false, or the older <isDisabled>true).
 L=$(line_of '<objects />' "$constraintset")
-variant constraint "${L}s|<objects />|<objects>\n<CoordinateCouplerConstraint name=\"couple\"><independent_coordinate_names>knee_angle_r</independent_coordinate_names><dependent_coordinate_name>knee_angle_l</dependent_coordinate_name></CoordinateCouplerConstraint>\n</objects>|" &&
-    bad constraint $((L + 1)) "constraint CoordinateCouplerConstraint 'couple' is not supported"
+# constraint_variant NAME XML...: the model with these lines (one each) as
+# its constraints, from line L+1 on.
+constraint_variant() {
+    local name=$1 lines=""
+    shift
+    for x in "$@"; do lines+="\\n$x"; done
+    variant "$name" "${L}s|<objects />|<objects>${lines}\\n</objects>|"
+}
+FN='<coupled_coordinates_function><LinearFunction><coefficients>1 0</coefficients></LinearFunction></coupled_coordinates_function>'
+coupler() {   # coupler NAME INDEPENDENT DEPENDENT [EXTRA]
+    printf '<CoordinateCouplerConstraint name="%s">%s<independent_coordinate_names>%s</independent_coordinate_names><dependent_coordinate_name>%s</dependent_coordinate_name>%s</CoordinateCouplerConstraint>' \
+        "$1" "${4-$FN}" "$2" "$3" "${5-}"
+}
+constraint_variant coupler_ok "$(coupler couple knee_angle_r knee_angle_l)" &&
+    expect 0 "" "$sampler" info --model "$tmp/coupler_ok.osim"
+constraint_variant coupler_no_function "$(coupler couple knee_angle_r knee_angle_l "")" &&
+    bad coupler_no_function $((L + 1)) "CoordinateCouplerConstraint 'couple': coupled_coordinates_function is missing"
+constraint_variant coupler_two "$(coupler couple 'knee_angle_r hip_flexion_r' knee_angle_l)" &&
+    bad coupler_two $((L + 1)) "CoordinateCouplerConstraint 'couple': 2 independent coordinates \('knee_angle_r hip_flexion_r'\) are not supported \(only one\)"
+constraint_variant coupler_chain "$(coupler c1 knee_angle_r knee_angle_l)" "$(coupler c2 knee_angle_l ankle_angle_l)" &&
+    bad coupler_chain $((L + 2)) "CoordinateCouplerConstraint 'c2': coordinate 'knee_angle_l' is dependent in one coupler and independent in the other \('c1'\): chained couplers are not supported"
+constraint_variant coupler_twice "$(coupler c1 knee_angle_r knee_angle_l)" "$(coupler c2 hip_flexion_r knee_angle_l)" &&
+    bad coupler_twice $((L + 2)) "CoordinateCouplerConstraint 'c2': coordinate 'knee_angle_l' is already the dependent coordinate of 'c1'"
+constraint_variant coupler_unknown "$(coupler couple knee_angle_r nope)" &&
+    bad coupler_unknown $((L + 1)) "CoordinateCouplerConstraint 'couple': unknown dependent coordinate 'nope'"
+constraint_variant coupler_translational "$(coupler couple knee_angle_r pelvis_tx)" &&
+    bad coupler_translational $((L + 1)) "CoordinateCouplerConstraint 'couple': dependent coordinate 'pelvis_tx' is translational \(scaling its coupler is not implemented\)"
+constraint_variant coupler_disabled "$(coupler couple 'knee_angle_r hip_flexion_r' knee_angle_l "$FN" '<isEnforced>false</isEnforced>')" &&
+    expect 0 "" "$sampler" info --model "$tmp/coupler_disabled.osim"
+constraint_variant weld '<WeldConstraint name="weld"><isEnforced>true</isEnforced></WeldConstraint>' &&
+    bad weld $((L + 1)) "constraint WeldConstraint 'weld' is not supported"
+constraint_variant weld_old '<WeldConstraint name="weld"><isDisabled>false</isDisabled></WeldConstraint>' &&
+    bad weld_old $((L + 1)) "constraint WeldConstraint 'weld' is not supported"
+constraint_variant weld_disabled '<WeldConstraint name="weld"><isDisabled>true</isDisabled></WeldConstraint>' &&
+    expect 0 "" "$sampler" info --model "$tmp/weld_disabled.osim"
 
 L=$(line_of '<WeldJoint ' "$jointset")
 E=$(line_of '</WeldJoint>' "$L")

@@ -174,6 +174,22 @@ h5dump -n "$tmp/locked.h5" | grep -q "/muscles/vasti_r" && fail "locked knee: va
 expect 1 "muscle 'vasti_r' spans 0 coordinates" "$sampler" run --model "$tmp/locked.osim" --models 4 \
     --plan "$tmp/small.plan" --muscles vasti_r --out "$tmp/locked_vasti.h5"
 
+# A CoordinateCouplerConstraint (leg6dof9musc: knee_angle_pat_r follows
+# knee_angle_r): the dependent coordinate is listed but is no muscle's
+# coordinate, has no sampling range and is no column of the samples; the
+# knee's moment arms carry its share (test_coupler).
+leg=$others/leg6dof9musc.osim
+expect 0 "" "$sampler" info --model "$leg"
+grep -q $'^knee_angle_pat_r\ttib_pat_r\t' "$tmp/out" || fail "leg6dof9musc: knee_angle_pat_r not listed"
+awk -F'\t' '$1 == "muscles" { on = 1; next } on && $7 ~ /(^|,)knee_angle_pat_r(,|$)/ { found = 1 } END { exit !found }' \
+    "$tmp/out" && fail "leg6dof9musc: knee_angle_pat_r is a muscle's coordinate: $(grep knee_angle_pat_r "$tmp/out")"
+grep -Eq $'^vas_int_r\t([^\t]+\t){5}knee_angle_r\t' "$tmp/out" ||
+    fail "leg6dof9musc: vas_int_r: $(grep '^vas_int_r' "$tmp/out")"
+expect 0 "" "$sampler" run --model "$leg" --models 4 --plan "$tmp/small.plan" --out "$tmp/leg6dof9musc.h5"
+h5dump -a plan "$tmp/leg6dof9musc.h5" | grep -q "range knee_angle_r " || fail "leg6dof9musc: knee_angle_r has no sampling range"
+h5dump -A "$tmp/leg6dof9musc.h5" | grep -q "knee_angle_pat_r" && fail "leg6dof9musc: knee_angle_pat_r in the samples or the plan"
+h5dump -n "$tmp/leg6dof9musc.h5" | grep -q "/muscles/vas_int_r" || fail "leg6dof9musc: vas_int_r not sampled"
+
 # --help ends with a newline (it must not run into the prompt)
 [[ $("$sampler" --help | tail -c 1 | od -An -c | tr -d ' ') == '\n' ]] || fail "--help does not end with a newline"
 

@@ -20,9 +20,11 @@ msk_data *msk_data_create(const msk_model *m)
     d->npoint = m->npoint;
     d->nmuscle = m->nmuscle;
     d->nmuscle_coord = m->nmuscle_coord;
+    d->ncoupler = m->ncoupler;
     /* +1 keeps calloc(0) from returning NULL for empty models. */
     d->q = calloc((size_t)m->ncoord + 1, sizeof *d->q);
     d->qdot = calloc((size_t)m->ncoord + 1, sizeof *d->qdot);
+    d->coupler_slope = calloc((size_t)m->ncoupler + 1, sizeof *d->coupler_slope);
     d->body_rot = calloc((size_t)m->nbody * 9 + 1, sizeof *d->body_rot);
     d->body_pos = calloc((size_t)m->nbody * 3 + 1, sizeof *d->body_pos);
     d->coord_w = calloc((size_t)m->ncoord * 3 + 1, sizeof *d->coord_w);
@@ -31,8 +33,8 @@ msk_data *msk_data_create(const msk_model *m)
     d->point_active = calloc((size_t)m->npoint + 1, 1);
     d->length = calloc((size_t)m->nmuscle + 1, sizeof *d->length);
     d->moment_arm = calloc((size_t)m->nmuscle_coord + 1, sizeof *d->moment_arm);
-    if (!d->q || !d->qdot || !d->body_rot || !d->body_pos || !d->coord_w ||
-        !d->coord_v || !d->point_pos || !d->point_active || !d->length ||
+    if (!d->q || !d->qdot || !d->coupler_slope || !d->body_rot || !d->body_pos ||
+        !d->coord_w || !d->coord_v || !d->point_pos || !d->point_active || !d->length ||
         !d->moment_arm) {
         msk_data_destroy(d);
         return NULL;
@@ -46,6 +48,7 @@ void msk_data_destroy(msk_data *d)
     if (!d) return;
     free(d->q);
     free(d->qdot);
+    free(d->coupler_slope);
     free(d->body_rot);
     free(d->body_pos);
     free(d->coord_w);
@@ -190,8 +193,23 @@ static void joint_kinematics(const msk_model *m, const msk_joint *jt, msk_data *
     for (int e = 0; e < 3; e++) pc[e] = p_GM[e] - tmp[e];
 }
 
+/* q_dep = scale * f(q_ind) and its rate. Chained couplers are refused by the
+ * reader, so one pass in any order reaches the constrained pose. */
+static void apply_couplers(const msk_model *m, msk_data *d)
+{
+    for (int c = 0; c < m->ncoupler; c++) {
+        const msk_coupler *cp = &m->couplers[c];
+        double slope;
+        double value = msk_function_eval(m, &m->functions[cp->fn], d->q[cp->independent], &slope);
+        d->q[cp->dependent] = cp->scale * value;
+        d->coupler_slope[c] = cp->scale * slope;
+        d->qdot[cp->dependent] = d->coupler_slope[c] * d->qdot[cp->independent];
+    }
+}
+
 void msk_kinematics(const msk_model *m, msk_data *d)
 {
+    apply_couplers(m, d);
     memcpy(d->body_rot, identity, sizeof identity);
     d->body_pos[0] = d->body_pos[1] = d->body_pos[2] = 0.0;
     for (int o = 0; o < m->njoint; o++)
@@ -215,6 +233,7 @@ int msk_kinematics_chain(const msk_model *m, int nbody, const int *bodies, int *
 
 void msk_kinematics_joints(const msk_model *m, msk_data *d, int njoint, const int *joints)
 {
+    apply_couplers(m, d);
     memcpy(d->body_rot, identity, sizeof identity);
     d->body_pos[0] = d->body_pos[1] = d->body_pos[2] = 0.0;
     for (int i = 0; i < njoint; i++) joint_kinematics(m, &m->joints[joints[i]], d);

@@ -33,6 +33,7 @@ msk_model *msk_model_copy(const msk_model *m)
     DUP(joints, m->njoint);
     DUP(joint_order, m->njoint);
     DUP(coords, m->ncoord);
+    DUP(couplers, m->ncoupler);
     DUP(functions, m->nfunction);
     DUP(fdata, m->nfdata);
     DUP(points, m->npoint);
@@ -57,6 +58,7 @@ void msk_model_destroy(msk_model *m)
     free(m->joints);
     free(m->joint_order);
     free(m->coords);
+    free(m->couplers);
     free(m->functions);
     free(m->fdata);
     free(m->points);
@@ -80,6 +82,13 @@ int msk_model_body(const msk_model *m, const char *name) { FIND_BY_NAME(bodies, 
 int msk_model_coordinate(const msk_model *m, const char *name) { FIND_BY_NAME(coords, ncoord); }
 int msk_model_muscle(const msk_model *m, const char *name) { FIND_BY_NAME(muscles, nmuscle); }
 int msk_model_joint(const msk_model *m, const char *name) { FIND_BY_NAME(joints, njoint); }
+
+int msk_model_coupler_of(const msk_model *m, int k)
+{
+    for (int c = 0; c < m->ncoupler; c++)
+        if (m->couplers[c].dependent == k) return c;
+    return -1;
+}
 
 double msk_model_total_mass(const msk_model *m)
 {

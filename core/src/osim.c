@@ -1,7 +1,8 @@
 /* osim.c - OpenSim 4.x .osim reader and scaled-model writer (libxml2).
  *
  * The reader walks the document tree and fills an msk_model; whatever it does
- * not understand that could change the geometry (wrap objects, constraints,
+ * not understand that could change the geometry (wrap objects, constraints
+ * other than a CoordinateCouplerConstraint with one independent coordinate,
  * other joints, functions, path points or path actuators) is refused with
  * "file:line: message" rather than silently ignored, so a model that loads is
  * a model whose geometry is reproduced exactly.
@@ -50,7 +51,7 @@ typedef struct ctx {
     msk_error *err;
     msk_model *m;          /* reader: the model being filled               */
     const msk_model *sm;   /* writer: the scaled model whose numbers go out */
-    int cap_body, cap_joint, cap_coord, cap_point, cap_muscle;
+    int cap_body, cap_joint, cap_coord, cap_coupler, cap_point, cap_muscle;
     int cap_geom, cap_contact, cap_marker;
 } ctx;
 
@@ -734,18 +735,19 @@ static int axis_index(const char *name)
     return -1;
 }
 
-/* Axes given by direction index (0 x, 1 y, 2 z); the first one a
-   LinearFunction(1, 0) of the joint's only coordinate when `pin`. Used for
-   the axes a CustomJoint leaves out and for PinJoint / WeldJoint. */
+/* Axes given by direction index (0 x, 1 y, 2 z); the first `nfree` of them
+   LinearFunction(1, 0) of the joint's coordinates in order, the others
+   Constant(0). Used for the axes a CustomJoint leaves out and for PinJoint,
+   UniversalJoint and WeldJoint. */
 static int fixed_axes(ctx *c, const xmlNode *at, msk_joint *j, const int dir[6],
-                      const int present[6], int pin)
+                      const int present[6], int nfree)
 {
     for (int i = 0; i < 6; i++) {
         if (present && present[i]) continue;
         msk_transform_axis *ax = &j->axes[i];
         memset(ax->axis, 0, sizeof ax->axis);
         ax->axis[dir[i]] = 1;
-        ax->coord = pin && i == 0 ? j->coord_adr : -1;
+        ax->coord = i < nfree ? j->coord_adr + i : -1;
         if (add_default_function(c, at, ax->coord >= 0, &ax->fn)) return MSK_FAIL;
     }
     return MSK_OK;
@@ -790,6 +792,13 @@ static int read_joint_axes(ctx *c, const xmlNode *je, msk_joint *j, const char *
         if (j->ncoord != 0)
             return fail(c, je, "WeldJoint '%s' cannot have coordinates, has %d", jname, j->ncoord);
         return fixed_axes(c, je, j, XYZ_XYZ, NULL, 0);
+    case MSK_JOINT_UNIVERSAL:
+        /* Simbody's Universal mobilizer: body-fixed rotation about x by the
+           first coordinate, then about the new y by the second; u = qdot. */
+        if (j->ncoord != 2)
+            return fail(c, je, "UniversalJoint '%s' needs exactly 2 coordinates, has %d", jname,
+                        j->ncoord);
+        return fixed_axes(c, je, j, XYZ_XYZ, NULL, 2);
     }
     return fail(c, je, "joint '%s': bad type", jname);
 }
@@ -799,6 +808,7 @@ static int joint_type(const xmlNode *je, msk_joint_type *t)
     if (is(je, "CustomJoint")) *t = MSK_JOINT_CUSTOM;
     else if (is(je, "PinJoint")) *t = MSK_JOINT_PIN;
     else if (is(je, "WeldJoint")) *t = MSK_JOINT_WELD;
+    else if (is(je, "UniversalJoint")) *t = MSK_JOINT_UNIVERSAL;
     else return 0;
     return 1;
 }
@@ -1065,10 +1075,126 @@ static int read_marker(ctx *c, xmlNode *me)
     return MSK_OK;
 }
 
-/* Constraints couple coordinates (r = -dL/dq would no longer hold). */
-static int refuse_constraint(ctx *c, xmlNode *ce)
+/* OpenSim's Coordinate motion type (CustomJoint::constructCoordinates): an
+   axis driven by an unwrapped LinearFunction of slope +-1 makes the
+   coordinate rotational (axes 1-3) or translational (4-6), the last such axis
+   deciding; other functions leave it "coupled" unless a pure axis decided.
+   Pin and Universal coordinates are rotational. */
+static int is_translational(const msk_model *m, int k)
+{
+    const msk_joint *jt = &m->joints[m->coords[k].joint];
+    int translational = 0;
+    for (int i = 0; jt->type == MSK_JOINT_CUSTOM && i < 6; i++) {
+        const msk_function *f = &m->functions[jt->axes[i].fn];
+        if (jt->axes[i].coord == k && f->type == MSK_FN_LINEAR && !f->has_multiplier &&
+            fabs(m->fdata[f->adr]) == 1.0)
+            translational = i >= 3;
+    }
+    return translational;
+}
+
+/* The coordinate named by field `field` of a coupler (a plain name, as
+   OpenSim looks it up in the CoordinateSet). */
+static int coupler_coordinate(ctx *c, const xmlNode *ce, const char *who, const char *field,
+                              const char *role, int *coord)
+{
+    char text[TEXT_LEN];
+    const xmlNode *el = child(ce, field);
+    if (get_text(c, el, text)) return MSK_FAIL;
+    if (!text[0]) return fail(c, el ? el : ce, "%s: %s is missing", who, field);
+    size_t len = strcspn(text, " \t\r\n");
+    if (text[len]) {
+        int n = 0;
+        for (const char *s = text; *s;) {
+            while (is_ws(*s)) s++;
+            if (*s) n++;
+            while (*s && !is_ws(*s)) s++;
+        }
+        return fail(c, el, "%s: %d %s coordinates ('%s') are not supported (only one)", who, n, role,
+                    text);
+    }
+    *coord = msk_model_coordinate(c->m, text);
+    if (*coord < 0) return fail(c, el, "%s: unknown %s coordinate '%s'", who, role, text);
+    return MSK_OK;
+}
+
+/* What the kinematics cannot reproduce by setting the dependent coordinate
+   from the independent one in a single pass. */
+static int check_coupler(ctx *c, const xmlNode *ce, const char *who, const msk_coupler *k)
+{
+    const msk_model *m = c->m;
+    const char *dep = MSK_NAME(m, m->coords[k->dependent].name);
+    if (k->dependent == k->independent)
+        return fail(c, ce, "%s: coordinate '%s' is both independent and dependent", who, dep);
+    if (m->coords[k->dependent].locked)
+        return fail(c, ce, "%s: dependent coordinate '%s' is locked", who, dep);
+    /* ScaleTool multiplies scale_factor of a translational dependent. */
+    if (is_translational(m, k->dependent))
+        return fail(c, ce, "%s: dependent coordinate '%s' is translational (scaling its coupler is not implemented)",
+                    who, dep);
+    for (int i = 0; i < m->ncoupler; i++) {
+        const msk_coupler *o = &m->couplers[i];
+        const char *other = MSK_NAME(m, o->name);
+        if (o->dependent == k->dependent)
+            return fail(c, ce, "%s: coordinate '%s' is already the dependent coordinate of '%s'", who, dep,
+                        other);
+        int shared = o->dependent == k->independent ? k->independent
+                     : o->independent == k->dependent ? k->dependent : -1;
+        if (shared >= 0)
+            return fail(c, ce, "%s: coordinate '%s' is dependent in one coupler and independent in the other ('%s'): chained couplers are not supported",
+                        who, MSK_NAME(m, m->coords[shared].name), other);
+    }
+    return MSK_OK;
+}
+
+static int read_coupler(ctx *c, const xmlNode *ce)
+{
+    msk_model *m = c->m;
+    char name[NAME_LEN], who[DESC_LEN];
+    msk_coupler k;
+    memset(&k, 0, sizeof k);
+    k.scale = 1;   /* OpenSim's default scale_factor */
+    describe(ce, who, sizeof who);
+    if (get_name(c, ce, name, OPTIONAL) ||
+        coupler_coordinate(c, ce, who, "independent_coordinate_names", "independent", &k.independent) ||
+        coupler_coordinate(c, ce, who, "dependent_coordinate_name", "dependent", &k.dependent) ||
+        read_numbers(c, ce, "scale_factor", 1, &k.scale, OPTIONAL) < 0)
+        return MSK_FAIL;
+    const xmlNode *fe = child(ce, "coupled_coordinates_function");
+    xmlNode *fn;
+    if (!fe) return fail(c, ce, "%s: coupled_coordinates_function is missing", who);
+    if (only_child(c, fe, who, &fn) || read_function(c, fn, who, &k.fn) ||
+        check_coupler(c, ce, who, &k) || add_name(c, ce, name, &k.name))
+        return MSK_FAIL;
+    msk_coupler *slot = grow(c, &m->couplers, m->ncoupler, &c->cap_coupler, sizeof *slot);
+    if (!slot) return MSK_FAIL;
+    *slot = k;
+    m->ncoupler++;
+    return MSK_OK;
+}
+
+/* <isEnforced> (OpenSim 4), else the older <isDisabled> negated; enforced
+   when neither is given (the property's default). */
+static int constraint_enforced(ctx *c, const xmlNode *ce, int *enforced)
+{
+    int disabled = 0;
+    *enforced = 1;
+    if (child(ce, "isEnforced")) return read_bool(c, ce, "isEnforced", enforced);
+    if (read_bool(c, ce, "isDisabled", &disabled)) return MSK_FAIL;
+    *enforced = !disabled;
+    return MSK_OK;
+}
+
+/* A constraint that is not enforced does not act on the kinematics. Any
+   other constraint couples coordinates in a way r = -dL/dq along the
+   kinematics here would not reproduce. */
+static int read_constraint(ctx *c, xmlNode *ce)
 {
     char d[DESC_LEN];
+    int enforced;
+    if (constraint_enforced(c, ce, &enforced)) return MSK_FAIL;
+    if (!enforced) return MSK_OK;
+    if (is(ce, "CoordinateCouplerConstraint")) return read_coupler(c, ce);
     return fail(c, ce, "constraint %s is not supported", describe(ce, d, sizeof d));
 }
 
@@ -1131,7 +1257,7 @@ static int read_model(ctx *c, xmlDoc *doc)
     xmlNode *model;
     if (find_model(c, doc, &model) || read_header(c, model) || read_ground(c, model) ||
         for_each(c, model, "BodySet", read_body) || for_each(c, model, "JointSet", read_joint) ||
-        for_each(c, model, "ConstraintSet", refuse_constraint) ||
+        for_each(c, model, "ConstraintSet", read_constraint) ||
         for_each(c, model, "ContactGeometrySet", read_geometry) ||
         for_each(c, model, "MarkerSet", read_marker) || for_each(c, model, "ForceSet", read_force))
         return MSK_FAIL;

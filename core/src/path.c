@@ -90,6 +90,38 @@ static double segment_derivative(const msk_data *d, const path_node *a, const pa
     return s;
 }
 
+/* d(segment length)/dq_k along the constraints, as OpenSim's MomentArmSolver
+ * reports it: the generalized forces of the path (unit tension) dotted with
+ * the coupling vector C, the speeds that satisfy every coupler with k at unit
+ * speed (projectU, divided by k's projected speed). For an independent
+ * coordinate C = e_k + sum of slope * e_dependent over its couplers; for a
+ * dependent one k's independent coordinate moves at 1/slope, so C is that
+ * vector divided by the slope (infinite where the slope is 0, as in OpenSim).
+ * A free coordinate has C = e_k. */
+static double constrained_derivative(const msk_model *m, const msk_data *d, const path_node *a,
+                                     const path_node *b, const double u[3], int k)
+{
+    int own = msk_model_coupler_of(m, k);
+    int base = own >= 0 ? m->couplers[own].independent : k;
+    double s = segment_derivative(d, a, b, u, base);
+    for (int c = 0; c < m->ncoupler; c++)
+        if (m->couplers[c].independent == base)
+            s += d->coupler_slope[c] * segment_derivative(d, a, b, u, m->couplers[c].dependent);
+    return own >= 0 ? s / d->coupler_slope[own] : s;
+}
+
+/* Moment arm contributions of segment a -> b (unit vector u). The test for
+ * couplers stays outside the loop: most models have none, and this loop is
+ * the hot path of sampling. */
+static void segment_arms(const msk_model *m, const msk_data *d, const path_node *a, const path_node *b,
+                         const double u[3], int ncoord, const int *coords, double *moment_arms)
+{
+    if (m->ncoupler == 0)
+        for (int c = 0; c < ncoord; c++) moment_arms[c] -= segment_derivative(d, a, b, u, coords[c]);
+    else
+        for (int c = 0; c < ncoord; c++) moment_arms[c] -= constrained_derivative(m, d, a, b, u, coords[c]);
+}
+
 static void body_point(const msk_data *d, int b, const double p[3], double out[3])
 {
     const double *R = d->body_rot + 9 * b, *o = d->body_pos + 3 * b;
@@ -125,8 +157,7 @@ double msk_path_length(const msk_model *m, msk_data *d, int muscle, int ncoord,
             length += len;
             if (len > 0.0) {
                 for (int e = 0; e < 3; e++) u[e] /= len;
-                for (int c = 0; c < ncoord; c++)
-                    moment_arms[c] -= segment_derivative(d, prev, cur, u, coords[c]);
+                segment_arms(m, d, prev, cur, u, ncoord, coords, moment_arms);
             }
             nodes[0] = nodes[1];
         }
@@ -205,6 +236,14 @@ static int candidate_coordinates(const msk_model *m, const msk_muscle *mu,
         for (int a = 0; pt->type == MSK_POINT_MOVING && a < 3; a++)
             if (pt->move_coord[a] >= 0) cand[pt->move_coord[a]] = 1;
     }
+    /* A coupler's dependent coordinate follows its independent one: the
+       path moves with the independent coordinate, whose moment arm carries
+       the dependent's share. */
+    for (int c = 0; c < m->ncoupler; c++)
+        if (cand[m->couplers[c].dependent]) {
+            cand[m->couplers[c].dependent] = 0;
+            cand[m->couplers[c].independent] = 1;
+        }
     /* A locked coordinate holds its value (OpenSim's Coordinate locked):
        never one of a muscle's coordinates, never sampled. */
     int n = 0;

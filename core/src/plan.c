@@ -261,8 +261,8 @@ static int default_plan_fits(const msk_model *m)
 
 /* The plan of a model the paper's plan does not fit: its defaults for
  * models, factors and samples; one factor group per body, named after it;
- * every unlocked coordinate sampled over the paper's running range where
- * it has one of those names, else over the model's own range. */
+ * every unlocked, uncoupled coordinate sampled over the paper's running
+ * range where it has one of those names, else over the model's own range. */
 static void derive_plan(msk_plan *p, const msk_model *m, msk_error *err, int *status)
 {
     plan_reader r = {"built-in plan", 0, 1, m};
@@ -293,7 +293,8 @@ static void derive_plan(msk_plan *p, const msk_model *m, msk_error *err, int *st
         p->body_group[b] = p->ngroup++;
     }
     msk_plan_default_ranges(m, p->range_lo, p->range_hi);
-    for (int k = 0; k < m->ncoord; k++) p->has_range[k] = !m->coords[k].locked;
+    /* A coupler's dependent coordinate follows its independent one. */
+    for (int k = 0; k < m->ncoord; k++) p->has_range[k] = !m->coords[k].locked && msk_model_coupler_of(m, k) < 0;
 }
 
 int msk_plan_load(msk_plan *p, const char *path, const msk_model *m, msk_error *err)

@@ -12,10 +12,12 @@ extern "C" {
 #endif
 
 typedef struct msk_data {
-    int ncoord, nbody, npoint, nmuscle, nmuscle_coord;
+    int ncoord, nbody, npoint, nmuscle, nmuscle_coord, ncoupler;
     double *q;            /* ncoord, input (caller sets; msk_data_create puts
-                             the defaults)                                  */
-    double *qdot;         /* ncoord, input for velocities                   */
+                             the defaults); kinematics overwrites each
+                             coupler's dependent coordinate (model.h)       */
+    double *qdot;         /* ncoord, input for velocities; the same         */
+    double *coupler_slope;/* ncoupler: d q_dependent / d q_independent at q  */
     double *body_rot;     /* nbody x 9: rotation body -> ground, row-major  */
     double *body_pos;     /* nbody x 3: body origin in ground               */
     /* Motion of coordinate k as a twist at the ground origin, in ground:
@@ -35,7 +37,9 @@ void msk_data_destroy(msk_data *d);
 /* Resets q to the coordinates' default values and qdot to zero. */
 void msk_data_default_pose(const msk_model *m, msk_data *d);
 
-/* Body poses and coordinate twists from d->q. */
+/* Body poses and coordinate twists from d->q, after setting every coupler's
+ * dependent coordinate from its independent one (q and qdot; the constrained
+ * pose, as OpenSim assembles it when the dependent coordinate has no goal). */
 void msk_kinematics(const msk_model *m, msk_data *d);
 
 /* The joints that place the given bodies in ground, parents first (in
@@ -45,7 +49,7 @@ int msk_kinematics_chain(const msk_model *m, int nbody, const int *bodies, int *
 
 /* Kinematics of those joints only (from msk_kinematics_chain): enough for
  * the paths on those bodies, cheaper than all joints. Other bodies keep
- * whatever poses they had. */
+ * whatever poses they had. Couplers are applied as in msk_kinematics. */
 void msk_kinematics_joints(const msk_model *m, msk_data *d, int njoint, const int *joints);
 
 /* Position in ground of point p (body frame) on body b, after msk_kinematics. */

@@ -47,7 +47,10 @@ typedef struct msk_body {
 typedef enum msk_joint_type {
     MSK_JOINT_CUSTOM = 0,
     MSK_JOINT_PIN,       /* stored as axes[0] = z, Linear(1,0) of its coordinate */
-    MSK_JOINT_WELD       /* all axes constant 0 */
+    MSK_JOINT_WELD,      /* all axes constant 0 */
+    MSK_JOINT_UNIVERSAL  /* Simbody's Universal: axes[0] = x, axes[1] = y (body-
+                            fixed X-Y sequence), Linear(1,0) of its first and
+                            second coordinate; no translation */
 } msk_joint_type;
 
 typedef struct msk_transform_axis {
@@ -75,6 +78,19 @@ typedef struct msk_coordinate {
     double default_value;
     int clamped, locked;
 } msk_coordinate;
+
+/* ---- constraints -------------------------------------------------------- */
+/* An enforced CoordinateCouplerConstraint with one independent coordinate:
+ * q[dependent] = scale * f(q[independent]) (OpenSim's CompoundFunction
+ * scale_factor * f(q_i) - q_d = 0). Kinematics sets the dependent value from
+ * the independent one; moment arms include the dependent's share (path.h). */
+typedef struct msk_coupler {
+    int name;
+    int dependent;        /* coordinate whose value follows                 */
+    int independent;      /* coordinate it follows                          */
+    int fn;               /* coupled_coordinates_function                   */
+    double scale;         /* scale_factor                                   */
+} msk_coupler;
 
 /* ---- muscle paths ------------------------------------------------------- */
 typedef enum msk_point_type {
@@ -150,6 +166,8 @@ typedef struct msk_model {
     int *joint_order;      /* njoint: parents before children              */
     int ncoord;
     msk_coordinate *coords;
+    int ncoupler;          /* enforced coordinate couplers                 */
+    msk_coupler *couplers;
     int nfunction;
     msk_function *functions;
     int nfdata;
@@ -186,6 +204,9 @@ int msk_model_body(const msk_model *m, const char *name);
 int msk_model_coordinate(const msk_model *m, const char *name);
 int msk_model_muscle(const msk_model *m, const char *name);
 int msk_model_joint(const msk_model *m, const char *name);
+
+/* The coupler whose dependent coordinate is k, or -1 (k is free). */
+int msk_model_coupler_of(const msk_model *m, int k);
 
 /* Total mass of all bodies (ground has none). */
 double msk_model_total_mass(const msk_model *m);

@@ -1,13 +1,16 @@
 /* msk/osim.h - read an OpenSim 4.x .osim document into an msk_model, and write
  * a scaled model back as .osim.
  *
- * Supported: Body, CustomJoint / PinJoint / WeldJoint with PhysicalOffsetFrames,
- * Coordinate, Constant / LinearFunction / PolynomialFunction / SimmSpline /
- * MultiplierFunction, Thelen2003Muscle / Millard2012EquilibriumMuscle /
+ * Supported: Body, CustomJoint / PinJoint / UniversalJoint / WeldJoint with
+ * PhysicalOffsetFrames, Coordinate, Constant / LinearFunction /
+ * PolynomialFunction / SimmSpline / MultiplierFunction, an enforced
+ * CoordinateCouplerConstraint with one independent coordinate (not chained,
+ * dependent coordinate not translational or locked; constraints that are not
+ * enforced are ignored), Thelen2003Muscle / Millard2012EquilibriumMuscle /
  * DeGrooteFregly2016Muscle with GeometryPath of PathPoint /
  * ConditionalPathPoint / MovingPathPoint, ContactSphere, ContactHalfSpace,
  * SmoothSphereHalfSpaceForce, Marker. Anything else that would change the
- * geometry (wrap objects, constraints, other joints, functions or path
+ * geometry (wrap objects, other constraints, other joints, functions or path
  * points, other path actuators) is refused with "file:line: message". */
 #ifndef MSK_OSIM_H
 #define MSK_OSIM_H

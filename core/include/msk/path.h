@@ -3,7 +3,14 @@
  * Length is the sum of distances between consecutive active path points.
  * Moment arms r_k = -dl/dq_k by the chain rule through the joint transforms,
  * joint functions and moving-point functions; conditional switches are
- * ignored in the derivative, as OpenSim's MomentArmSolver does. */
+ * ignored in the derivative, as OpenSim's MomentArmSolver does.
+ *
+ * With coordinate couplers (model.h) the moment arm is OpenSim 4.5's
+ * computeMomentArm, the derivative along the constraint: about an
+ * independent coordinate i, r_i = -(dl/dq_i + sum over its couplers of
+ * dl/dq_d * df/dq_i); about a dependent coordinate d, r_d = r_i / (df/dq_i)
+ * (the motion that moves d at unit speed moves i at 1/slope). Free
+ * coordinates are unchanged. */
 #ifndef MSK_PATH_H
 #define MSK_PATH_H
 
@@ -15,7 +22,8 @@ extern "C" {
 
 /* Length and moment arms of one muscle after msk_kinematics, w.r.t. ncoord
  * given coordinates (any, in any order; zero for coordinates that do not move
- * the path). Writes d->point_pos / point_active for its points. */
+ * the path, also through a coupler). Writes d->point_pos / point_active for
+ * its points. */
 double msk_path_length(const msk_model *m, msk_data *d, int muscle,
                        int ncoord, const int *coords, double *moment_arms);
 
@@ -30,7 +38,9 @@ double msk_path_velocity(const msk_model *m, const msk_data *d, int muscle);
 
 /* Spec 3b topology of every muscle: its bodies (the tree path joining its
  * points) and its coordinates: those of the tree path (and of its moving and
- * conditional points) whose moment arm exceeds 1e-4 m
+ * conditional points; a coupler's dependent coordinate replaced by its
+ * independent one; locked coordinates left out) whose moment arm exceeds
+ * 1e-4 m
  *   MSK_TOPOLOGY_RANGES: anywhere in the ranges [lo[k], hi[k]] (the default
  *     pose and 512 fixed random poses; coordinates with lo == hi stay at
  *     their default);

@@ -8,13 +8,27 @@ option(MSK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer"
 option(MSK_FUZZ "Build libFuzzer targets (requires clang)" OFF)
 # The hot numeric files (network evaluator, training kernel) are compiled for
 # speed with the floating-point licences they are written for (no NaN/Inf or
-# signed-zero logic, reassociation tolerated). MSK_NATIVE adds -march=native;
-# turn it off for binaries that must run on other CPUs.
-option(MSK_NATIVE "Compile the hot numeric code with -march=native" ON)
+# signed-zero logic, reassociation tolerated). MSK_NATIVE adds -march=MSK_ARCH
+# (default native, the build machine); MSK_ARCH=x86-64-v3 builds for any
+# AVX2 + FMA CPU, x86-64-v4 for AVX-512 (bench/bench_arch.sh compares them).
+# Turn MSK_NATIVE off for binaries that must run on any x86-64 CPU (SSE2).
+# valgrind cannot run AVX-512 code: a valgrind build needs MSK_ARCH=x86-64-v3
+# (AVX2 runs) or MSK_NATIVE=OFF.
+option(MSK_NATIVE "Compile the hot numeric code with -march=MSK_ARCH" ON)
+set(MSK_ARCH "native" CACHE STRING
+    "-march= of the hot numeric code when MSK_NATIVE is ON (native, x86-64-v3, x86-64-v4, znver3, ...)")
 set(MSK_FAST_FLAGS -O3 -fno-math-errno -fno-trapping-math -fassociative-math
     -fno-signed-zeros -ffp-contract=fast -fopenmp-simd)
 if(MSK_NATIVE)
-  list(APPEND MSK_FAST_FLAGS -march=native)
+  include(CheckCCompilerFlag)
+  check_c_compiler_flag("-march=${MSK_ARCH}" MSK_ARCH_SUPPORTED_${MSK_ARCH})
+  if(NOT MSK_ARCH_SUPPORTED_${MSK_ARCH})
+    message(FATAL_ERROR "MSK_ARCH=${MSK_ARCH}: the compiler does not accept -march=${MSK_ARCH}")
+  endif()
+  list(APPEND MSK_FAST_FLAGS -march=${MSK_ARCH})
+  message(STATUS "MSK_FAST_FLAGS: -march=${MSK_ARCH}")
+else()
+  message(STATUS "MSK_FAST_FLAGS: no -march (the compiler's default target)")
 endif()
 
 set(CMAKE_C_STANDARD 11)

@@ -6,7 +6,7 @@ target_link_libraries(bench_geometry PRIVATE msk)
 # bench_trainer: training throughput of train_muscle on one muscle, and the
 # evaluation of all muscle networks (bench_trainer.sh runs it beside PyTorch,
 # bench_trainer.py). Links the trainer's kernel library (trainer/: fast-math
-# flags, -march=native).
+# flags, -march=MSK_ARCH). bench_arch.sh builds both for native and x86-64-v3.
 if(TARGET trainer_core)
   add_executable(bench_trainer bench_trainer.c)
   target_link_libraries(bench_trainer PRIVATE trainer_core msk)

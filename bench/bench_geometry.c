@@ -1,7 +1,8 @@
 /* bench_geometry - time of one full geometry evaluation of the default model:
  * kinematics, l_mt of all 92 muscles and all 262 analytic moment arms, at one
  * pose and scale, on one core. Prints the measurement beside the issue's
- * target (<= 20 us). Also times building a scaled model (msk_scale).
+ * target (<= 20 us). Also times building a scaled model (msk_scale). The
+ * line starting "RESULT" is for scripts (bench/bench_arch.sh).
  * Usage: bench_geometry [MODEL.osim] [SECONDS] */
 #define _POSIX_C_SOURCE 200809L
 #include <stdint.h>
@@ -67,6 +68,7 @@ int main(int argc, char **argv)
     printf("%-44s %10.2f %14.0f %12.1f\n", "full geometry evaluation (l_mt + all R)", us, 1e6 / us, TARGET_US);
     printf("%-44s %10.2f %14.0f %12s\n", "building one scaled model (msk_scale)", scale_us, 1e6 / scale_us, "-");
     printf("(%ld evaluations, checksum %.6f)\n", n, checksum);
+    printf("RESULT geometry us=%.3f scale_us=%.3f target_us=%.1f\n", us, scale_us, TARGET_US);
     msk_data_destroy(d);
     msk_model_destroy(s);
     msk_model_destroy(g);

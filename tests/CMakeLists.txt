@@ -147,11 +147,21 @@ add_test(NAME kill_resume
                  $<TARGET_FILE:weights_equal>)
 set_tests_properties(kill_resume PROPERTIES ENVIRONMENT "MSK_SHARED=${MSK_SHARED}" TIMEOUT 600)
 
-# Two committed networks retrained from the default recipe, bit for bit.
+# Two committed networks retrained from the default recipe, bit for bit. The
+# committed networks were trained by an AVX-512 build of the training kernel
+# (its float sums go 16 lanes at a time; an AVX2 build sums 8 at a time and
+# ends ~1e-7 away): the test reports ctest's skip for other builds.
+include(CheckCSourceCompiles)
+list(JOIN MSK_FAST_FLAGS " " CMAKE_REQUIRED_FLAGS)
+check_c_source_compiles("#ifndef __AVX512F__\n#error no AVX-512\n#endif\nint main(void) { return 0; }"
+                        MSK_TRAINER_AVX512)
+unset(CMAKE_REQUIRED_FLAGS)
 add_test(NAME retrain_committed
          COMMAND ${BASH} ${CMAKE_CURRENT_SOURCE_DIR}/retrain_committed.sh $<TARGET_FILE:sampler> $<TARGET_FILE:trainer>
-                 $<TARGET_FILE:weights_equal> ${CMAKE_SOURCE_DIR}/weights/Hamner_modified)
-set_tests_properties(retrain_committed PROPERTIES ENVIRONMENT "MSK_SHARED=${MSK_SHARED}" TIMEOUT 600)
+                 $<TARGET_FILE:weights_equal> ${CMAKE_SOURCE_DIR}/weights/Hamner_modified
+                 $<IF:$<BOOL:${MSK_TRAINER_AVX512}>,avx512,other>)
+set_tests_properties(retrain_committed PROPERTIES ENVIRONMENT "MSK_SHARED=${MSK_SHARED}" TIMEOUT 600
+                     SKIP_RETURN_CODE 77)
 
 # mpirun -n 2 sampler run / trainer run equal one process (skipped without mpirun).
 add_test(NAME mpi_equal

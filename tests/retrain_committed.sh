@@ -5,8 +5,14 @@
 # a muscle's samples do not depend on the others sampled with it) and
 # trained with the default settings (1000 epochs) give the committed files'
 # samples_sha256 and, bit for bit, their networks.
+# ISA (avx512 or other): the training kernel's vector width of this build;
+# the committed networks come from an AVX-512 build, so others skip (77).
 set -uo pipefail
-sampler=$1 trainer=$2 weights_equal=$3 weights=$4
+sampler=$1 trainer=$2 weights_equal=$3 weights=$4 isa=${5:-avx512}
+if [[ $isa != avx512 ]]; then
+    echo "SKIP: the training kernel is not built for AVX-512 (MSK_ARCH); the committed networks are reproduced bit for bit by AVX-512 builds only"
+    exit 77
+fi
 shared=${MSK_SHARED:-../shared}
 model=$shared/models/Hamner_modified.osim
 tmp=$(mktemp -d "${TMPDIR:-/tmp}/retrain_committed.XXXXXX")

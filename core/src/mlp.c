@@ -13,12 +13,16 @@
 #include "msk/mlp.h"
 
 /* exp(x) for 0 <= x <= 40 as 2^k e^r, |r| <= ln2/2, Taylor to degree 13
- * (relative error ~2e-16): branch-free so loops over units vectorise. */
+ * (relative error ~2e-16): branch-free so loops over units vectorise. k goes
+ * through int32 (k <= 58): double <-> int32 conversions are vector
+ * instructions from SSE2 on, double <-> int64 ones only with AVX-512DQ, so an
+ * int64 k kept the loop scalar on AVX2. */
 static inline double exp_nonnegative(double x)
 {
     const double log2e = 1.4426950408889634, ln2_hi = 6.93147180369123816490e-01,
                  ln2_lo = 1.90821492927058770002e-10;
-    double kf = (double)(int64_t)(x * log2e + 0.5);
+    int32_t k = (int32_t)(x * log2e + 0.5);
+    double kf = (double)k;
     double r = (x - kf * ln2_hi) - kf * ln2_lo;
     /* Horner written out: a loop here would keep the caller from vectorising. */
     double p = 1.0 / 6227020800.0;
@@ -35,7 +39,7 @@ static inline double exp_nonnegative(double x)
     p = p * r + 0.5;
     p = p * r + 1.0;
     p = p * r + 1.0;
-    int64_t bits = ((int64_t)kf + 1023) << 52;
+    int64_t bits = ((int64_t)k + 1023) << 52;
     double scale;
     memcpy(&scale, &bits, sizeof scale);
     return p * scale;
@@ -51,9 +55,37 @@ static inline double tanh_vector(double x)
     return copysign(1.0 - 2.0 / (e + 1.0), x);
 }
 
-/* Vector width the packed layout pads to (8 doubles: one AVX-512 register,
- * two AVX2 ones). */
-#define LANES 8
+/* Vector width in doubles, from the target the file is compiled for: one
+ * AVX-512 register (8), one AVX/AVX2 register (4), else one SSE2/NEON
+ * register (2). The packed layout pads to it. A vector wider than the target's
+ * registers is split by the compiler into 128-bit pieces that go through the
+ * stack: with the fixed 8-double vector (and the scalar tanh an int64 k
+ * gave, above) an AVX2 build was ~10x slower than AVX-512.
+ * The results do not depend on it (the values are bit-identical across
+ * AVX-512, AVX2 + FMA builds): every output of a matrix-vector product is its
+ * own chain of fused multiply-adds over the inputs, and the one reduction
+ * (w3 . h2, dot_w3) has a fixed order of 8 slots. That needs the widest
+ * register: a narrower vector lets the loop vectoriser widen the loops over
+ * inputs into two interleaved partial sums (-fassociative-math).
+ * MSK_MLP_LANES overrides it, for benchmarks only. SSE2 has no FMA, so an
+ * SSE2 build (MSK_NATIVE=OFF) differs in the last bits. */
+#ifndef MSK_MLP_LANES
+#if defined(__AVX512F__)
+#define MSK_MLP_LANES 8
+#elif defined(__AVX__)
+#define MSK_MLP_LANES 4
+#else
+#define MSK_MLP_LANES 2
+#endif
+#endif
+#define LANES MSK_MLP_LANES
+#if LANES != 2 && LANES != 4 && LANES != 8
+#error "MSK_MLP_LANES must be 2, 4 or 8"
+#endif
+/* Outputs a matrix-vector product keeps in registers per pass: 16 doubles
+ * (2 AVX-512, 4 AVX2 or 8 SSE2 registers), all the units of the default
+ * networks' layers in one pass over the inputs. */
+#define GEMV_VECTORS (16 / LANES)
 
 static int round_up(int n) { return (n + LANES - 1) / LANES * LANES; }
 
@@ -238,40 +270,98 @@ static inline lane_vector load_lanes(const double *p)
     return v;
 }
 
-/* out[0..len) += sum_i x[i] * P[i * len + (0..len)], len a multiple of
- * LANES: two blocks of outputs stay in registers across i. */
-static inline void gemv_columns(double *restrict out, const double *restrict P, const double *restrict x,
-                                int n, int len)
+static inline void store_lanes(double *p, lane_vector v) { memcpy(p, &v, sizeof v); }
+
+/* out[j..j + count LANES) = init[...] + sum_i x[i] * P[i * len + j + ...]
+ * (init NULL: 0): count accumulators, a constant after inlining, so they stay
+ * in registers. */
+static inline __attribute__((always_inline)) void gemv_block(double *restrict out, const double *restrict init,
+                                                             const double *restrict P, const double *restrict x,
+                                                             int n, int len, int j, int count)
+{
+    lane_vector a[GEMV_VECTORS];
+#pragma GCC unroll 8
+    for (int k = 0; k < count; k++) a[k] = init ? load_lanes(init + j + k * LANES) : (lane_vector){0};
+    for (int i = 0; i < n; i++) {
+        const double *w = P + (size_t)i * len + j;
+#pragma GCC unroll 8
+        for (int k = 0; k < count; k++) a[k] += x[i] * load_lanes(w + k * LANES);
+    }
+#pragma GCC unroll 8
+    for (int k = 0; k < count; k++) store_lanes(out + j + k * LANES, a[k]);
+}
+
+/* out[0..len) = init[0..len) + sum_i x[i] * P[i * len + (0..len)] (init NULL:
+ * 0), len a multiple of LANES: GEMV_VECTORS vectors of outputs per pass over
+ * i, then the rest in one pass. Every output is the same chain (in i) whatever
+ * LANES is. The accumulators start from init, not from a copy in out: a
+ * variable-length memcpy is a library call. */
+static inline __attribute__((always_inline)) void gemv_columns(double *restrict out, const double *restrict init,
+                                                               const double *restrict P, const double *restrict x,
+                                                               int n, int len)
 {
     int j = 0;
-    for (; j + 2 * LANES <= len; j += 2 * LANES) {
-        lane_vector a0 = load_lanes(out + j), a1 = load_lanes(out + j + LANES);
-        for (int i = 0; i < n; i++) {
-            const double *w = P + (size_t)i * len + j;
-            a0 += x[i] * load_lanes(w);
-            a1 += x[i] * load_lanes(w + LANES);
-        }
-        memcpy(out + j, &a0, sizeof a0);
-        memcpy(out + j + LANES, &a1, sizeof a1);
+    for (; j + GEMV_VECTORS * LANES <= len; j += GEMV_VECTORS * LANES)
+        gemv_block(out, init, P, x, n, len, j, GEMV_VECTORS);
+    switch ((len - j) / LANES) {
+#if GEMV_VECTORS > 7
+    case 7: gemv_block(out, init, P, x, n, len, j, 7); break;
+    case 6: gemv_block(out, init, P, x, n, len, j, 6); break;
+    case 5: gemv_block(out, init, P, x, n, len, j, 5); break;
+    case 4: gemv_block(out, init, P, x, n, len, j, 4); break;
+#endif
+#if GEMV_VECTORS > 3
+    case 3: gemv_block(out, init, P, x, n, len, j, 3); break;
+    case 2: gemv_block(out, init, P, x, n, len, j, 2); break;
+#endif
+    case 1: gemv_block(out, init, P, x, n, len, j, 1); break;
+    default: break;
     }
-    for (; j < len; j += LANES) {
-        lane_vector a0 = load_lanes(out + j);
-        for (int i = 0; i < n; i++) a0 += x[i] * load_lanes(P + (size_t)i * len + j);
-        memcpy(out + j, &a0, sizeof a0);
-    }
+}
+
+/* Keeps the compiler from reassociating across this value
+ * (-fassociative-math): the reduction below has one order on every target. */
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+#define FIX_ORDER(v) __asm__("" : "+x"(v))
+#elif defined(__GNUC__) && defined(__aarch64__)
+#define FIX_ORDER(v) __asm__("" : "+w"(v))
+#else
+#define FIX_ORDER(v) ((void)0)
+#endif
+
+/* b3 + w3 . h2 over len entries (a multiple of LANES) in the order an
+ * 8-double accumulator gives, whatever LANES is: slot s sums the entries
+ * j = s (mod 8) in j order (fused multiply-adds from 0), then the halving
+ * tree ((s0 + s4) + (s2 + s6)) + ((s1 + s5) + (s3 + s7)), then + b3. */
+static inline double dot_w3(const double *restrict w3, const double *restrict h, int len, double b3)
+{
+    enum { NACC = 8 / LANES };
+    lane_vector acc[NACC];
+    for (int k = 0; k < NACC; k++) acc[k] = (lane_vector){0};
+    int j = 0;
+    for (; j + 8 <= len; j += 8)
+        for (int k = 0; k < NACC; k++) acc[k] += load_lanes(w3 + j + k * LANES) * load_lanes(h + j + k * LANES);
+    for (int k = 0; k < NACC; k++)
+        if (j + k * LANES < len) acc[k] += load_lanes(w3 + j + k * LANES) * load_lanes(h + j + k * LANES);
+    double s[8];
+    memcpy(s, acc, sizeof s);
+    double q[4], t[2];
+    for (int k = 0; k < 4; k++) { q[k] = s[k] + s[k + 4]; FIX_ORDER(q[k]); }
+    for (int k = 0; k < 2; k++) { t[k] = q[k] + q[k + 2]; FIX_ORDER(t[k]); }
+    double y = t[0] + t[1];
+    FIX_ORDER(y);
+    return y + b3;
 }
 
 /* h = tanh(a), d = 1 - h^2 over len entries (a multiple of LANES). */
 static void activate(double *restrict h, double *restrict d, int len)
 {
-    double hb[MSK_MLP_MAX_HIDDEN], db[MSK_MLP_MAX_HIDDEN];
 #pragma omp simd
     for (int j = 0; j < len; j++) {
-        hb[j] = tanh_vector(h[j]);
-        db[j] = 1.0 - hb[j] * hb[j];
+        double t = tanh_vector(h[j]);
+        h[j] = t;
+        d[j] = 1.0 - t * t;
     }
-    memcpy(h, hb, sizeof(double) * (size_t)len);
-    memcpy(d, db, sizeof(double) * (size_t)len);
 }
 
 static double forward(const msk_mlp *n, const double *x, forward_state *f)
@@ -279,15 +369,11 @@ static double forward(const msk_mlp *n, const double *x, forward_state *f)
     packed_view v = packed_of(n);
     int h1p = n->nh1_pad, h2p = n->nh2_pad;
     for (int i = 0; i < n->nin; i++) f->z[i] = (x[i] - n->in_mean[i]) / n->in_scale[i];
-    memcpy(f->h1, v.b1, sizeof(double) * (size_t)h1p);
-    gemv_columns(f->h1, v.p1, f->z, n->nin, h1p);
+    gemv_columns(f->h1, v.b1, v.p1, f->z, n->nin, h1p);
     activate(f->h1, f->d1, h1p);
-    memcpy(f->h2, v.b2, sizeof(double) * (size_t)h2p);
-    gemv_columns(f->h2, v.p2, f->h1, n->nh1, h2p);
+    gemv_columns(f->h2, v.b2, v.p2, f->h1, n->nh1, h2p);
     activate(f->h2, f->d2, h2p);
-    double y = n->b3;
-    for (int j = 0; j < h2p; j++) y += v.w3[j] * f->h2[j];
-    return y;
+    return dot_w3(v.w3, f->h2, h2p, n->b3);
 }
 
 double msk_mlp_value(const msk_mlp *n, const double *x)
@@ -303,11 +389,9 @@ static void backward(const msk_mlp *n, const forward_state *f, double *u1, doubl
     int h1p = n->nh1_pad, ip = n->nin_pad;
     double g[MSK_MLP_MAX_IN], c2[MSK_MLP_MAX_HIDDEN], c1[MSK_MLP_MAX_HIDDEN];
     for (int j = 0; j < n->nh2; j++) c2[j] = f->d2[j] * v.w3[j];
-    memset(u1, 0, sizeof(double) * (size_t)h1p);
-    gemv_columns(u1, v.r2, c2, n->nh2, h1p);
+    gemv_columns(u1, NULL, v.r2, c2, n->nh2, h1p);
     for (int j = 0; j < n->nh1; j++) c1[j] = f->d1[j] * u1[j];
-    memset(g, 0, sizeof(double) * (size_t)ip);
-    gemv_columns(g, v.r1, c1, n->nh1, ip);
+    gemv_columns(g, NULL, v.r1, c1, n->nh1, ip);
     /* dl/dx = out_scale * dy/dz / in_scale */
     for (int k = 0; k < n->nin; k++) grad[k] = g[k] * (n->out_scale / n->in_scale[k]);
 }

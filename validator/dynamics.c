@@ -39,16 +39,15 @@ void dynamics_collect_stats(void *mem, dynamics_solver_stats *st)
     CVodeGetNumNonlinSolvConvFails(mem, &v), st->conv_fails = v;
 }
 
-/* Specific tensions of g's muscles; those the table lacks take the
- * defaults, named in one warning line. */
-static int read_muscle_parameters(const char *tsv, const msk_model *g, double *sigma, msk_error *err)
+int dynamics_read_muscle_parameters(const char *tsv, const msk_model *g, double *sigma, const char *what,
+                                    msk_error *err)
 {
     unsigned char *defaulted = malloc((size_t)g->nmuscle + 1);
     if (!defaulted) return msk_error_set(err, "out of memory");
     int status = msk_muscle_read_parameters(tsv, g, sigma, NULL, defaulted, err);
     char note[2048];
     if (!status && msk_muscle_defaults_note(g, defaulted, tsv, note, sizeof note))
-        fprintf(stderr, "validator: dynamic audit: warning: %s\n", note);
+        fprintf(stderr, "validator: %s: warning: %s\n", what, note);
     free(defaulted);
     return status;
 }
@@ -559,7 +558,7 @@ int dynamics_kinematic_config(const msk_model *g, const char *weights_dir, const
         goto done;
     }
     for (int i = 0; i < nf; i++) ones[i] = 1.0;
-    if (read_muscle_parameters(tsv, g, sigma, err)) goto done;
+    if (dynamics_read_muscle_parameters(tsv, g, sigma, "dynamic audit", err)) goto done;
     /* Motions: both are needed for the excitations (sprint = second). */
     for (int k = 0; k < DYNAMICS_NMOTION; k++) {
         if (!(motions[k] = msk_motion_read(motion_paths[k], g, err))) goto done;

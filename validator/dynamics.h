@@ -56,6 +56,11 @@ typedef struct dynamics_network {
  * domain. */
 int dynamics_network_outside(const dynamics_network *n, const double *factors, const double *q);
 
+/* Specific tensions (Pa) of g's muscles from tsv; those it lacks take the
+ * defaults of msk/muscle.h, named in one warning line prefixed by `what`. */
+int dynamics_read_muscle_parameters(const char *tsv, const msk_model *g, double *sigma, const char *what,
+                                    msk_error *err);
+
 /* Excitation of a muscle the sprint motion has no `<muscle>/activation`
  * column for (models other than Hamner_modified): constant. */
 #define DYNAMICS_DEFAULT_EXCITATION 0.1

@@ -30,20 +30,6 @@
 
 enum { PASSIVE_DAMPING = 0, PASSIVE_LIMIT, PASSIVE_MTP };
 
-/* Specific tensions of g's muscles; those the table lacks take the
- * defaults, named in one warning line. */
-static int read_muscle_parameters(const char *tsv, const msk_model *g, double *sigma, msk_error *err)
-{
-    unsigned char *defaulted = malloc((size_t)g->nmuscle + 1);
-    if (!defaulted) return msk_error_set(err, "out of memory");
-    int status = msk_muscle_read_parameters(tsv, g, sigma, NULL, defaulted, err);
-    char note[2048];
-    if (!status && msk_muscle_defaults_note(g, defaulted, tsv, note, sizeof note))
-        fprintf(stderr, "validator: skeleton audit: warning: %s\n", note);
-    free(defaulted);
-    return status;
-}
-
 static double now_seconds(void)
 {
     struct timespec ts;
@@ -489,7 +475,7 @@ int skeleton_audit_config(const msk_model *g, const char *weights_dir, const cha
         goto done;
     }
     for (int i = 0; i < 3 * g->nbody; i++) factors[i] = 1.0;
-    if (read_muscle_parameters(params_tsv, g, sigma, err)) goto done;
+    if (dynamics_read_muscle_parameters(params_tsv, g, sigma, "skeleton audit", err)) goto done;
     if (!(sprint = msk_motion_read(sprint_motion, g, err))) goto done;
     const char *base = strrchr(sprint_motion, '/');
     snprintf(r->motion_name, sizeof r->motion_name, "%s", base ? base + 1 : sprint_motion);

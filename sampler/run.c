@@ -562,16 +562,18 @@ static int add_muscles(const run_state *s, msk_dataset *ds, double *buf, msk_err
     int status = gather_default_lengths(s, buf, lengths, err);
     for (int k = 0; k < s->njob && !status; k++) {
         const muscle_job *j = &s->jobs[k];
-        double *lo = malloc(sizeof *lo * 2 * (size_t)j->nin), *hi = lo + j->nin;
+        double *lo = malloc(sizeof *lo * 3 * (size_t)j->nin), *hi = lo + j->nin, *def = hi + j->nin;
         if (!lo) {
             status = msk_error_set(err, "out of memory");
             break;
         }
         job_domain(s, j, lo, hi);
+        for (int i = 0; i < j->nin; i++)
+            def[i] = i < 3 * j->nbody ? 1.0 : s->model->coords[j->coords[i - 3 * j->nbody]].default_value;
         msk_dataset_muscle mu = {MSK_NAME(s->model, s->model->muscles[j->muscle].name), j->nsample, j->nin,
                                  j->nout, (const char *const *)j->names, (const char *const *)j->units,
                                  (const char *const *)(j->names + j->nin),
-                                 lengths + (size_t)k * s->plan.nmodel, lo, hi};
+                                 lengths + (size_t)k * s->plan.nmodel, lo, hi, def};
         if (msk_dataset_add_muscle(ds, &mu, err) < 0) status = MSK_FAIL;
         free(lo);
     }

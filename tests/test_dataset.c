@@ -42,6 +42,7 @@ static const char *const glut_in[] = {"scale.pelvis.x", "hip_flexion_l", "pelvis
 static const char *const glut_units[] = {"1", "rad", "m"};
 static const double vas_lo[] = {0.8, 0.8, 0.8, -2.0}, vas_hi[] = {1.2, 1.2, 1.2, 0.2};
 static const double glut_lo[] = {0.8, -0.5, -1.0}, glut_hi[] = {1.2, 1.2, 1.0};
+static const double vas_default[] = {1.0, 1.0, 1.0, -0.25}; /* glut_max1_l: none given (1 and 0) */
 static const char *const glut_out[] = {"glut_max1_l.length",
                                        "glut_max1_l.moment_arm.hip_flexion_l",
                                        "glut_max1_l.moment_arm.hip_adduction_l"};
@@ -64,9 +65,9 @@ static void make_content(content *c)
     for (int i = 0; i < NMODEL * 3 * NGROUP; i++)
         c->factors[i] = 0.8 + 0.4 * i / (NMODEL * 3.0 * NGROUP);
     c->mu[0] = (msk_dataset_muscle){"vas_med_l", 7, 4, 2, vas_in, vas_units, vas_out,
-                                    c->length[0], vas_lo, vas_hi};
+                                    c->length[0], vas_lo, vas_hi, vas_default};
     c->mu[1] = (msk_dataset_muscle){"glut_max1_l", 5, 3, 3, glut_in, glut_units,
-                                    glut_out, c->length[1], glut_lo, glut_hi};
+                                    glut_out, c->length[1], glut_lo, glut_hi, NULL};
     for (int m = 0; m < 2; m++) {
         const msk_dataset_muscle *mu = &c->mu[m];
         for (int k = 0; k < NMODEL; k++)
@@ -232,9 +233,13 @@ static void check_file(const char *path, const content *c)
         for (int k = 0; k < NMODEL; k++)
             TEST_CHECK(mu->default_length[k] == want->default_length[k],
                        "%s default_length %d: %.17g", mu->name, k, mu->default_length[k]);
-        for (int k = 0; k < mu->nin; k++)
+        for (int k = 0; k < mu->nin; k++) {
             TEST_CHECK(mu->domain_lo[k] == want->domain_lo[k] && mu->domain_hi[k] == want->domain_hi[k],
                        "%s domain %d: [%.17g, %.17g]", mu->name, k, mu->domain_lo[k], mu->domain_hi[k]);
+            double d = want->input_default ? want->input_default[k] : strcmp(want->in_units[k], "1") == 0 ? 1.0 : 0.0;
+            TEST_CHECK(mu->input_default[k] == d, "%s default %d: %.17g, expected %.17g", mu->name, k,
+                       mu->input_default[k], d);
+        }
 
         /* Whole table in one read, then a middle block with one buffer. */
         size_t nin = (size_t)(mu->nsample * mu->nin), nout = (size_t)(mu->nsample * mu->nout);
@@ -733,7 +738,7 @@ static void edge_sizes(void)
     double length = 0.25;
     const char *in[] = {"knee_angle_l"}, *units[] = {"rad"}, *out[] = {"x.length"};
     double lo = -1.0, hi = 1.0;
-    msk_dataset_muscle mu = {"x", 0, 1, 1, in, units, out, &length, &lo, &hi};
+    msk_dataset_muscle mu = {"x", 0, 1, 1, in, units, out, &length, &lo, &hi, NULL};
     msk_error err;
     msk_dataset *ds = msk_dataset_create(path, &h, &err);
     TEST_CHECK(ds != NULL, "edge create: %s", err.message);

@@ -112,6 +112,7 @@ static void make_meta(msk_weights_meta *m, const msk_mlp *n, test_rng *rng)
     for (int i = 0; i < n->nin; i++) {
         m->domain_lo[i] = test_uniform(rng, -1, 0.5);
         m->domain_hi[i] = m->domain_lo[i] + test_uniform(rng, 0, 2);
+        m->input_default[i] = test_uniform(rng, -1, 1);
     }
     m->seed = 0xfedcba9876543210ULL;  /* above 2^63 */
     m->epochs = 400;
@@ -175,6 +176,7 @@ static void compare_meta(const msk_weights_meta *a, const msk_weights_meta *b, c
     TEST_CHECK(strcmp(a->model_file, b->model_file) == 0, "%s: model_file", what);
     TEST_CHECK(SAME_BITS(a->domain_lo, b->domain_lo, a->nin) && SAME_BITS(a->domain_hi, b->domain_hi, a->nin),
                "%s: domain", what);
+    TEST_CHECK(SAME_BITS(a->input_default, b->input_default, a->nin), "%s: input defaults", what);
     TEST_CHECK(a->seed == b->seed, "%s: seed %llu", what, (unsigned long long)b->seed);
     TEST_CHECK(a->epochs == b->epochs && a->batch == b->batch &&
                    a->best_epoch == b->best_epoch && a->nval_models == b->nval_models,

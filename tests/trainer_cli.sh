@@ -24,7 +24,7 @@ expect 2 usage "$trainer"
 expect 0 "" "$trainer" --version
 grep -q '^trainer (morphosim) 0\.1\.0' "$tmp/out" || fail "--version: $(cat "$tmp/out")"
 expect 0 "" "$trainer" --help
-grep -q 'missing coordinate is 0' "$tmp/out" || fail "--help does not say what a missing coordinate is"
+grep -q "missing coordinate takes the model's default" "$tmp/out" || fail "--help does not say what a missing coordinate is"
 expect 2 "unknown command" "$trainer" bogus
 expect 2 "missing option --data" "$trainer" run --out "$tmp/w"
 expect 2 "missing option --out" "$trainer" run --data x.h5
@@ -154,7 +154,8 @@ got=$(head -1 "$tmp/out" | tr '\t' '\n' | grep '\.length$' | tr '\n' ' ')
 col=$(head -1 "$tmp/out" | tr '\t' '\n' | grep -n '^vas_med_l\.length$' | cut -d: -f1)
 cut -f "$col-$((col + 1))" "$tmp/out" | cmp -s - "$tmp/vas_med_l.eval.tsv" ||
     fail "eval of all networks: vas_med_l columns differ from --muscles vas_med_l"
-# A missing coordinate is 0, a missing factor 1; other columns are errors.
+# A missing coordinate takes its default (0 for Hamner_modified), a missing factor 1;
+# other columns are errors.
 printf 'scale.femur_l.x\n1.1\n' >"$tmp/a.tsv"
 printf 'scale.femur_l.x\tknee_angle_l\tscale.tibia_l.y\tscale.humerus_r.z\n1.1\t0\t1\t0.9\n' >"$tmp/b.tsv"
 ev() { "$trainer" eval --weights "$tmp/w1" --muscles vas_med_l "$@"; }
@@ -183,6 +184,22 @@ expect 1 "dom\.tsv: 2 of 3 rows lie outside.*scale\.femur_l\.x = 3 outside its d
     ev --input "$tmp/dom.tsv" --strict
 expect 0 "" ev --input "$tmp/a.tsv" --strict
 [[ ! -s $tmp/err ]] || fail "eval inside the domain warned: $(cat "$tmp/err")"
+# A model whose defaults are not 0 (leg6dof9musc: knee_angle_r -0.647 rad):
+# a coordinate left out of the input takes the default recorded with the
+# network, not 0.
+leg=$shared/models/opensim-models/leg6dof9musc.osim
+"$sampler" run --model "$leg" --plan "$tmp/plan.txt" --models 10 --muscles vas_int_r --out "$tmp/leg.h5" 2>/dev/null ||
+    fail "sampler run on leg6dof9musc"
+expect 0 "" "$trainer" run --data "$tmp/leg.h5" --out "$tmp/legw" --epochs 3
+knee=$(awk '/<Coordinate name="knee_angle_r"/ { on = 1 } on && /<default_value>/ { gsub(/.*<default_value>|<\/default_value>.*/, ""); print; exit }' "$leg")
+printf 'scale.femur_r.x\n1\n' >"$tmp/leg_missing.tsv"
+printf 'scale.femur_r.x\tknee_angle_r\n1\t%s\n' "$knee" >"$tmp/leg_given.tsv"
+printf 'scale.femur_r.x\tknee_angle_r\n1\t0\n' >"$tmp/leg_zero.tsv"
+for c in missing given zero; do
+    "$trainer" eval --weights "$tmp/legw" --input "$tmp/leg_$c.tsv" >"$tmp/leg_$c.out" 2>/dev/null || fail "eval leg_$c"
+done
+cmp -s "$tmp/leg_missing.out" "$tmp/leg_given.out" || fail "a missing knee_angle_r is not its default $knee"
+cmp -s "$tmp/leg_missing.out" "$tmp/leg_zero.out" && fail "a missing knee_angle_r is 0, not its default $knee"
 mkdir "$tmp/empty"
 expect 1 "empty: no networks" "$trainer" eval --weights "$tmp/empty" --input "$tmp/a.tsv"
 

@@ -8,9 +8,9 @@
  *
  * Input columns: coordinates that are inputs of at least one selected
  * network, and scale.<body>.x|y|z (any body: factors of bodies no network
- * uses are ignored); any other column is an error. A coordinate not given is
- * 0 (the weights do not record the model's defaults; every default of
- * Hamner_modified is 0), a factor not given is 1. Output: <muscle>.length and
+ * uses are ignored); any other column is an error. A coordinate not given
+ * takes the model's default value, recorded with each network, a factor not
+ * given is 1. Output: <muscle>.length and
  * <muscle>.moment_arm.<coordinate> (R = -dl/dq of the network) for each
  * network, with 17 significant digits.
  *
@@ -271,9 +271,8 @@ static int print_row(eval_state *s, int r, FILE *out, msk_error *err)
         const network *n = &s->nets[k];
         const msk_weights_meta *m = n->meta;
         double x[MSK_MLP_MAX_IN], R[MSK_MLP_MAX_IN];
-        int ns = m->nin - m->ncoord;
         for (int i = 0; i < m->nin; i++) {
-            x[i] = i < ns ? 1.0 : 0.0;
+            x[i] = m->input_default[i]; /* 1 for a factor, the model's default for a coordinate */
             if (n->col[i] >= 0 && msk_tsv_number(t, r, n->col[i], &x[i], err)) return MSK_FAIL;
         }
         outside |= note_domain(s, r, k, x);

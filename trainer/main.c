@@ -124,8 +124,8 @@ static const char help[] =
     "eval: l_mt and moment arms of the networks (--muscles, or every OUT/*.h5 in the order\n"
     "      of OUT/training.tsv, then by name) in the format of sampler eval. IN.tsv: as for\n"
     "      sampler eval, columns are coordinates of the networks and scale.<body>.x|y|z;\n"
-    "      a missing coordinate is 0 (the weights do not know the model's defaults; every\n"
-    "      default of Hamner_modified is 0), a missing factor is 1. Rows with an input outside\n"
+    "      a missing coordinate takes the model's default value (recorded with each network),\n"
+    "      a missing factor is 1. Rows with an input outside\n"
     "      a network's training domain (recorded in its file) are counted on stderr with the\n"
     "      worst input; --strict makes that an error (exit 1).\n";
 

@@ -246,9 +246,13 @@ static int rerecord(run_state *s, job *j, msk_error *err)
     const char *model_sha = s->model_sha ? s->model_sha : "";
     const char *dataset_file = msk_file_name(s->o->data_path);
     if (!model_file) model_file = "";
+    const double *def = j->mu->input_default;
+    size_t ndef = sizeof *def * (size_t)j->mu->nin;
     if (strcmp(m->dataset_sha256, s->sha) == 0 && strcmp(m->dataset_file, dataset_file) == 0 &&
-        strcmp(m->model_file, model_file) == 0 && strcmp(m->model_sha256, model_sha) == 0)
+        strcmp(m->model_file, model_file) == 0 && strcmp(m->model_sha256, model_sha) == 0 &&
+        memcmp(m->input_default, def, ndef) == 0)
         return MSK_OK;
+    memcpy(m->input_default, def, ndef);
     msk_mlp *n = msk_weights_load(j->path, NULL, err);
     int status = n ? MSK_OK : MSK_FAIL;
     if (!status)
@@ -377,6 +381,7 @@ static int fill_names(const run_state *s, const job *j, msk_weights_meta *m, msk
         return MSK_FAIL;
     memcpy(m->domain_lo, mu->domain_lo, sizeof *m->domain_lo * (size_t)mu->nin);
     memcpy(m->domain_hi, mu->domain_hi, sizeof *m->domain_hi * (size_t)mu->nin);
+    memcpy(m->input_default, mu->input_default, sizeof *m->input_default * (size_t)mu->nin);
     return MSK_OK;
 }
 

@@ -45,7 +45,7 @@ typedef struct ds_muscle {
     char *object;             /* "/muscles/<name>", for messages */
     char **in_names, **in_units, **out_names;
     double *default_length;
-    double *domain;           /* nin lo, then nin hi */
+    double *domain;           /* nin lo, then nin hi, then nin defaults */
     hid_t group, inputs, outputs, model;
 } ds_muscle;
 
@@ -69,6 +69,13 @@ struct msk_dataset {
 };
 
 /* ---- small utilities ---------------------------------------------------- */
+
+/* Input defaults: given, else 1 for a factor (unit "1") and 0 for a coordinate. */
+static void default_inputs(int nin, const char *const *units, const double *given, double *out)
+{
+    for (int i = 0; i < nin; i++) out[i] = given ? given[i] : strcmp(units[i], "1") == 0 ? 1.0 : 0.0;
+}
+
 
 static char *dup_string(const char *s)
 {
@@ -627,7 +634,9 @@ static int create_muscle_objects(msk_dataset *ds, ds_muscle *m, msk_error *err)
     if (msk_h5_write_item(&ds->io, m->inputs, label, "domain_lo", 1, H5T_IEEE_F64LE,
                           H5T_NATIVE_DOUBLE, 1, &nin, m->domain, err) ||
         msk_h5_write_item(&ds->io, m->inputs, label, "domain_hi", 1, H5T_IEEE_F64LE,
-                          H5T_NATIVE_DOUBLE, 1, &nin, m->domain + nin, err))
+                          H5T_NATIVE_DOUBLE, 1, &nin, m->domain + nin, err) ||
+        msk_h5_write_item(&ds->io, m->inputs, label, "default", 1, H5T_IEEE_F64LE,
+                          H5T_NATIVE_DOUBLE, 1, &nin, m->domain + 2 * nin, err))
         return MSK_FAIL;
     m->outputs = msk_h5_create_dataset(&ds->io, m->group, object, "outputs", H5T_IEEE_F64LE, 2,
                                        out_dims, err);
@@ -713,7 +722,7 @@ static int add_muscle_impl(msk_dataset *ds, const msk_dataset_muscle *mu,
     m->in_units = strlist_copy((size_t)mu->nin, mu->in_units);
     m->out_names = strlist_copy((size_t)mu->nout, mu->out_names);
     m->default_length = malloc((size_t)ds->nmodel * sizeof(double));
-    m->domain = malloc(2 * (size_t)mu->nin * sizeof(double));
+    m->domain = malloc(3 * (size_t)mu->nin * sizeof(double));
     if (!m->name || !m->object || !m->in_names || !m->in_units || !m->out_names ||
         !m->default_length || !m->domain) {
         free_muscle(m);
@@ -723,13 +732,15 @@ static int add_muscle_impl(msk_dataset *ds, const msk_dataset_muscle *mu,
     memcpy(m->default_length, mu->default_length, (size_t)ds->nmodel * sizeof(double));
     memcpy(m->domain, mu->domain_lo, (size_t)mu->nin * sizeof(double));
     memcpy(m->domain + mu->nin, mu->domain_hi, (size_t)mu->nin * sizeof(double));
+    default_inputs(mu->nin, mu->in_units, mu->input_default, m->domain + 2 * mu->nin);
     m->info = (msk_dataset_muscle){
         .name = m->name, .nsample = mu->nsample, .nin = mu->nin, .nout = mu->nout,
         .in_names = (const char *const *)m->in_names,
         .in_units = (const char *const *)m->in_units,
         .out_names = (const char *const *)m->out_names,
         .default_length = m->default_length,
-        .domain_lo = m->domain, .domain_hi = m->domain + mu->nin};
+        .domain_lo = m->domain, .domain_hi = m->domain + mu->nin,
+        .input_default = m->domain + 2 * mu->nin};
     if (create_muscle_objects(ds, m, err)) {
         ds->failed = 1;
         return MSK_FAIL;
@@ -877,17 +888,25 @@ static int read_header(msk_dataset *ds, msk_error *err)
 
 /* One muscle group: shapes of every dataset, names, units, default lengths.
  * The datasets stay open for read_rows. */
-/* The inputs' domain_lo / domain_hi attributes: finite, lo <= hi. */
+/* The inputs' domain_lo / domain_hi attributes: finite, lo <= hi; their
+ * `default` attribute (optional: files written before it read as 1 and 0). */
 static int read_domain(msk_dataset *ds, ds_muscle *m, msk_error *err)
 {
     char label[512];
     msk_h5_label(label, sizeof label, m->object, "inputs", 0);
     size_t nin = (size_t)m->info.nin;
-    if (!(m->domain = malloc(2 * nin * sizeof(double))))
+    if (!(m->domain = malloc(3 * nin * sizeof(double))))
         return msk_h5_error(err, ds->path, label, "out of memory");
     if (msk_h5_read_double_array_attribute(&ds->io, m->inputs, label, "domain_lo", nin, m->domain, err) ||
         msk_h5_read_double_array_attribute(&ds->io, m->inputs, label, "domain_hi", nin, m->domain + nin, err))
         return MSK_FAIL;
+    htri_t has_default = H5Aexists(m->inputs, "default");
+    if (has_default > 0) {
+        if (msk_h5_read_double_array_attribute(&ds->io, m->inputs, label, "default", nin, m->domain + 2 * nin, err))
+            return MSK_FAIL;
+    } else {
+        default_inputs((int)nin, (const char *const *)m->in_units, NULL, m->domain + 2 * nin);
+    }
     for (size_t i = 0; i < nin; i++)
         if (!(isfinite(m->domain[i]) && isfinite(m->domain[nin + i]) && m->domain[i] <= m->domain[nin + i]))
             return msk_h5_error(err, ds->path, label, "input '%s': invalid domain [%g, %g]", m->in_names[i],
@@ -978,6 +997,7 @@ static int read_muscle(msk_dataset *ds, ds_muscle *m, msk_error *err)
     m->info.default_length = m->default_length;
     m->info.domain_lo = m->domain;
     m->info.domain_hi = m->domain + m->info.nin;
+    m->info.input_default = m->domain + 2 * m->info.nin;
     return MSK_OK;
 }
 

@@ -143,6 +143,9 @@ static int check_save_arguments(const char *path, const msk_mlp *n,
     if (msk_mlp_check(n, &check))
         return msk_h5_error(err, path, NULL, "%s", check.message);
     for (int i = 0; i < n->nin; i++)
+        if (!isfinite(meta->input_default[i]))
+            return msk_h5_error(err, path, NULL, "input %d: default is not finite", i);
+    for (int i = 0; i < n->nin; i++)
         if (!(isfinite(meta->domain_lo[i]) && isfinite(meta->domain_hi[i]) &&
               meta->domain_lo[i] <= meta->domain_hi[i]))
             return msk_h5_error(err, path, NULL, "input %d: invalid domain [%g, %g]", i, meta->domain_lo[i],
@@ -232,7 +235,9 @@ static int write_datasets(const msk_h5_file *f, hid_t file, msk_mlp *n,
     if (msk_h5_write_item(f, file, "/", "domain_lo", 0, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 1, &nin,
                           meta->domain_lo, err) ||
         msk_h5_write_item(f, file, "/", "domain_hi", 0, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 1, &nin,
-                          meta->domain_hi, err))
+                          meta->domain_hi, err) ||
+        msk_h5_write_item(f, file, "/", "input_defaults", 0, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 1, &nin,
+                          meta->input_default, err))
         return MSK_FAIL;
     array_field a[NARRAY];
     network_arrays(n, a);
@@ -254,7 +259,7 @@ static int write_datasets(const msk_h5_file *f, hid_t file, msk_mlp *n,
  * of the file do not depend on it: the image is cut to its end at close.) */
 static size_t size_bound(const msk_mlp *n, const msk_weights_meta *meta)
 {
-    size_t doubles = (size_t)msk_mlp_nparam(n) + 4 * (size_t)n->nin + 2 +
+    size_t doubles = (size_t)msk_mlp_nparam(n) + 5 * (size_t)n->nin + 2 +
                      NMOMENT * (size_t)n->ncoord + NDOUBLE;
     size_t in_width = 1, out_width = 1, strings = 0;
     for (int i = 0; i < n->nin; i++)
@@ -572,6 +577,13 @@ static int read_domain(const msk_h5_file *f, hid_t file, msk_weights_meta *m, ms
         if (!(m->domain_lo[i] <= m->domain_hi[i]))
             return msk_h5_error(err, f->path, "/domain_lo", "entry [%d] (%g) above /domain_hi (%g)", i,
                                 m->domain_lo[i], m->domain_hi[i]);
+    /* /input_defaults is optional: files written before it hold networks
+       of models whose defaults are 1 (factors) and 0 (coordinates). */
+    if (H5Lexists(file, "input_defaults", H5P_DEFAULT) > 0) {
+        array_field a = {"input_defaults", m->input_default, 0, (hsize_t)m->nin, 0};
+        return read_array(f, file, &a, err);
+    }
+    for (int i = 0; i < m->nin; i++) m->input_default[i] = i < m->nin - m->ncoord ? 1.0 : 0.0;
     return MSK_OK;
 }
 

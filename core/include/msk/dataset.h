@@ -49,6 +49,9 @@ typedef struct msk_dataset_muscle {
     const double *default_length;  /* nmodel: l_mt at the default pose      */
     const double *domain_lo;       /* nin: the range each input was drawn   */
     const double *domain_hi;       /*      from (factors, pose ranges)      */
+    const double *input_default;   /* nin: 1 for a factor, the coordinate's
+                                      default value (NULL when writing: 1 and
+                                      0; files without it read so)          */
 } msk_dataset_muscle;
 
 /* Programs that may be handed damaged files call this first: libhdf5 1.10

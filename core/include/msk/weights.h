@@ -31,6 +31,9 @@ typedef struct msk_weights_meta {
     char model_sha256[65];      /* the dataset's model_sha256              */
     /* the training domain: the range each input's samples were drawn from */
     double domain_lo[MSK_MLP_MAX_IN], domain_hi[MSK_MLP_MAX_IN];
+    /* each input's value where a caller does not give it: 1 for a factor,
+       the model's default value for a coordinate (/input_defaults) */
+    double input_default[MSK_MLP_MAX_IN];
     /* training set-up */
     uint64_t seed;
     int epochs, batch, best_epoch;

@@ -161,8 +161,11 @@ constraint_variant weld_disabled '<WeldConstraint name="weld"><isDisabled>true</
 
 L=$(line_of '<WeldJoint ' "$jointset")
 E=$(line_of '</WeldJoint>' "$L")
-variant ball_joint "${L}s/WeldJoint/BallJoint/;${E}s/WeldJoint/BallJoint/" &&
-    bad ball_joint "$L" "unsupported joint type 'BallJoint'"
+variant ellipsoid_joint "${L}s/WeldJoint/EllipsoidJoint/;${E}s/WeldJoint/EllipsoidJoint/" &&
+    bad ellipsoid_joint "$L" "unsupported joint type 'EllipsoidJoint' \(joint '[^']+'\)$"
+# A supported type with the wrong number of coordinates (the weld has none).
+variant ball_no_coordinates "${L}s/WeldJoint/BallJoint/;${E}s/WeldJoint/BallJoint/" &&
+    bad ball_no_coordinates "$L" "BallJoint '[^']+' needs exactly 3 coordinates, has 0$"
 
 # ---- unknown references ----------------------------------------------------
 L=$(line_of '<socket_parent_frame>/bodyset/' "$forceset")

@@ -3,7 +3,10 @@
  * X_G,child = X_G,parent * X_PF * X_FM(q) * inverse(X_BM); for a CustomJoint
  * X_FM is three successive body-fixed rotations about its axes by the values
  * of their functions, and a translation sum f_i a_i expressed in F (Simbody's
- * FunctionBased mobilizer). */
+ * FunctionBased mobilizer). The other joint types (Pin, Weld, Universal,
+ * Slider, Planar, Ball, Gimbal, Free) are stored as the same six axes with
+ * Linear(1,0) functions (model.h), which is exactly their Simbody mobilizer's
+ * X_FM(q); their twists are then dX_FM/dq_k, so moment arms are -dL/dq_k. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>

@@ -735,19 +735,19 @@ static int axis_index(const char *name)
     return -1;
 }
 
-/* Axes given by direction index (0 x, 1 y, 2 z); the first `nfree` of them
-   LinearFunction(1, 0) of the joint's coordinates in order, the others
-   Constant(0). Used for the axes a CustomJoint leaves out and for PinJoint,
-   UniversalJoint and WeldJoint. */
+/* Axes given by direction index (0 x, 1 y, 2 z), each driven by
+   LinearFunction(1, 0) of the joint coordinate coord[i] (in file order) or
+   Constant(0) where coord is NULL or coord[i] < 0. Used for the axes a
+   CustomJoint leaves out and for the joint types of a fixed mobilizer. */
 static int fixed_axes(ctx *c, const xmlNode *at, msk_joint *j, const int dir[6],
-                      const int present[6], int nfree)
+                      const int present[6], const int coord[6])
 {
     for (int i = 0; i < 6; i++) {
         if (present && present[i]) continue;
         msk_transform_axis *ax = &j->axes[i];
         memset(ax->axis, 0, sizeof ax->axis);
         ax->axis[dir[i]] = 1;
-        ax->coord = i < nfree ? j->coord_adr + i : -1;
+        ax->coord = coord && coord[i] >= 0 ? j->coord_adr + coord[i] : -1;
         if (add_default_function(c, at, ax->coord >= 0, &ax->fn)) return MSK_FAIL;
     }
     return MSK_OK;
@@ -774,43 +774,74 @@ static int read_custom_axes(ctx *c, const xmlNode *je, msk_joint *j, const char 
         snprintf(where, sizeof where, "joint '%s' TransformAxis '%s'", jname, an);
         if (read_transform_axis(c, ta, j, i, where)) return MSK_FAIL;
     }
-    if (fixed_axes(c, je, j, XYZ_XYZ, present, 0)) return MSK_FAIL;
+    if (fixed_axes(c, je, j, XYZ_XYZ, present, NULL)) return MSK_FAIL;
     return check_collinear(c, st ? st : je, j, jname);
 }
 
+/* A joint type OpenSim builds on a fixed Simbody mobilizer, written as the six
+   CustomJoint axes (rotation1..3, successive body-fixed rotations, then
+   translation1..3 along F's axes): direction of each axis (0 x, 1 y, 2 z) and
+   the coordinate (file order) whose value it takes, -1 for none. Indexed by
+   msk_joint_type; CUSTOM reads its own axes. */
+typedef struct mobilizer_axes {
+    const char *element;
+    int ncoord;
+    int dir[6];
+    int coord[6];
+} mobilizer_axes;
+
+#define NONE -1
+static const mobilizer_axes MOBILIZERS[] = {
+    [MSK_JOINT_CUSTOM] = { "CustomJoint", 0, { 0 }, { 0 } },
+    /* Pin: rotation about the common z axis. */
+    [MSK_JOINT_PIN] = { "PinJoint", 1, { 2, 0, 1, 0, 1, 2 }, { 0, NONE, NONE, NONE, NONE, NONE } },
+    [MSK_JOINT_WELD] = { "WeldJoint", 0, { 0, 1, 2, 0, 1, 2 },
+                         { NONE, NONE, NONE, NONE, NONE, NONE } },
+    /* Universal: about x by q0, then about the new y by q1; u = qdot. */
+    [MSK_JOINT_UNIVERSAL] = { "UniversalJoint", 2, { 0, 1, 2, 0, 1, 2 },
+                              { 0, 1, NONE, NONE, NONE, NONE } },
+    /* Slider: translation along the common x axis by q0. */
+    [MSK_JOINT_SLIDER] = { "SliderJoint", 1, { 0, 1, 2, 0, 1, 2 },
+                           { NONE, NONE, NONE, 0, NONE, NONE } },
+    /* Planar (rz, tx, ty): R = Rz(rz), p_FM = (tx, ty, 0) along F's axes
+       (RBNodePlanar::calcX_FM translates along Fx, Fy, unrotated). */
+    [MSK_JOINT_PLANAR] = { "PlanarJoint", 3, { 2, 0, 1, 0, 1, 2 }, { 0, NONE, NONE, 1, 2, NONE } },
+    /* Ball: OpenSim switches Simbody to Euler angles (Model::initializeState,
+       setUseEulerAngles), so q are body-fixed X-Y-Z angles; u is w_FM. */
+    [MSK_JOINT_BALL] = { "BallJoint", 3, { 0, 1, 2, 0, 1, 2 }, { 0, 1, 2, NONE, NONE, NONE } },
+    /* Gimbal: body-fixed X-Y-Z angles, u = qdot. */
+    [MSK_JOINT_GIMBAL] = { "GimbalJoint", 3, { 0, 1, 2, 0, 1, 2 }, { 0, 1, 2, NONE, NONE, NONE } },
+    /* Free (rx, ry, rz, tx, ty, tz), Euler-angle mode: R = Rx Ry Rz body-fixed,
+       p_FM = (tx, ty, tz) expressed in F (RBNodeFree::calcX_FM). */
+    [MSK_JOINT_FREE] = { "FreeJoint", 6, { 0, 1, 2, 0, 1, 2 }, { 0, 1, 2, 3, 4, 5 } },
+};
+#undef NONE
+#define NMOBILIZER ((int)(sizeof MOBILIZERS / sizeof MOBILIZERS[0]))
+
 static int read_joint_axes(ctx *c, const xmlNode *je, msk_joint *j, const char *jname)
 {
-    static const int pin_dir[6] = { 2, 0, 1, 0, 1, 2 };   /* rotation about z */
-    switch (j->type) {
-    case MSK_JOINT_CUSTOM:
-        return read_custom_axes(c, je, j, jname);
-    case MSK_JOINT_PIN:
-        if (j->ncoord != 1)
-            return fail(c, je, "PinJoint '%s' needs exactly 1 coordinate, has %d", jname, j->ncoord);
-        return fixed_axes(c, je, j, pin_dir, NULL, 1);
-    case MSK_JOINT_WELD:
-        if (j->ncoord != 0)
-            return fail(c, je, "WeldJoint '%s' cannot have coordinates, has %d", jname, j->ncoord);
-        return fixed_axes(c, je, j, XYZ_XYZ, NULL, 0);
-    case MSK_JOINT_UNIVERSAL:
-        /* Simbody's Universal mobilizer: body-fixed rotation about x by the
-           first coordinate, then about the new y by the second; u = qdot. */
-        if (j->ncoord != 2)
-            return fail(c, je, "UniversalJoint '%s' needs exactly 2 coordinates, has %d", jname,
+    if (j->type == MSK_JOINT_CUSTOM) return read_custom_axes(c, je, j, jname);
+    const mobilizer_axes *mob = &MOBILIZERS[j->type];
+    if (j->ncoord != mob->ncoord) {
+        if (mob->ncoord == 0)
+            return fail(c, je, "%s '%s' cannot have coordinates, has %d", mob->element, jname,
                         j->ncoord);
-        return fixed_axes(c, je, j, XYZ_XYZ, NULL, 2);
+        return fail(c, je, "%s '%s' needs exactly %d coordinate%s, has %d", mob->element, jname,
+                    mob->ncoord, mob->ncoord == 1 ? "" : "s", j->ncoord);
     }
-    return fail(c, je, "joint '%s': bad type", jname);
+    return fixed_axes(c, je, j, mob->dir, NULL, mob->coord);
 }
 
+/* EllipsoidJoint (and anything else) stays refused: its mobilizer moves M's
+   origin on an ellipsoid, which six CustomJoint axes cannot express. */
 static int joint_type(const xmlNode *je, msk_joint_type *t)
 {
-    if (is(je, "CustomJoint")) *t = MSK_JOINT_CUSTOM;
-    else if (is(je, "PinJoint")) *t = MSK_JOINT_PIN;
-    else if (is(je, "WeldJoint")) *t = MSK_JOINT_WELD;
-    else if (is(je, "UniversalJoint")) *t = MSK_JOINT_UNIVERSAL;
-    else return 0;
-    return 1;
+    for (int i = 0; i < NMOBILIZER; i++)
+        if (is(je, MOBILIZERS[i].element)) {
+            *t = (msk_joint_type)i;
+            return 1;
+        }
+    return 0;
 }
 
 static int read_joint(ctx *c, xmlNode *je)
@@ -1079,12 +1110,14 @@ static int read_marker(ctx *c, xmlNode *me)
    axis driven by an unwrapped LinearFunction of slope +-1 makes the
    coordinate rotational (axes 1-3) or translational (4-6), the last such axis
    deciding; other functions leave it "coupled" unless a pure axis decided.
-   Pin and Universal coordinates are rotational. */
+   The fixed joint types store Linear(1,0) axes, so the same rule gives their
+   coordinates' types: Pin, Universal, Ball, Gimbal rotational, Slider
+   translational, Planar rz and Free rx..rz rotational, their t* translational. */
 static int is_translational(const msk_model *m, int k)
 {
     const msk_joint *jt = &m->joints[m->coords[k].joint];
     int translational = 0;
-    for (int i = 0; jt->type == MSK_JOINT_CUSTOM && i < 6; i++) {
+    for (int i = 0; i < 6; i++) {
         const msk_function *f = &m->functions[jt->axes[i].fn];
         if (jt->axes[i].coord == k && f->type == MSK_FN_LINEAR && !f->has_multiplier &&
             fabs(m->fdata[f->adr]) == 1.0)

@@ -45,12 +45,28 @@ typedef struct msk_body {
 } msk_body;
 
 typedef enum msk_joint_type {
+    /* Every type is stored as the six axes of a CustomJoint (rotation1..3,
+       successive body-fixed rotations, then translation1..3 along F's axes,
+       not rotated); the fixed types drive their axes by Linear(1,0) of their
+       coordinates in file order and leave the others Constant(0), so that
+       X_FM(q) is exactly the transform of their Simbody mobilizer. */
     MSK_JOINT_CUSTOM = 0,
     MSK_JOINT_PIN,       /* stored as axes[0] = z, Linear(1,0) of its coordinate */
     MSK_JOINT_WELD,      /* all axes constant 0 */
-    MSK_JOINT_UNIVERSAL  /* Simbody's Universal: axes[0] = x, axes[1] = y (body-
+    MSK_JOINT_UNIVERSAL, /* Simbody's Universal: axes[0] = x, axes[1] = y (body-
                             fixed X-Y sequence), Linear(1,0) of its first and
                             second coordinate; no translation */
+    MSK_JOINT_SLIDER,    /* Simbody's Slider: translation1 = x by its coordinate;
+                            no rotation */
+    MSK_JOINT_PLANAR,    /* Simbody's Planar, coordinates (rz, tx, ty): rotation1
+                            = z by rz, translation1 = x by tx, translation2 = y
+                            by ty (p_FM = (tx, ty, 0) in F, not rotated) */
+    MSK_JOINT_BALL,      /* Simbody's Ball with OpenSim's Euler angles: body-fixed
+                            X-Y-Z, Rx(q0) Ry(q1) Rz(q2); no translation */
+    MSK_JOINT_GIMBAL,    /* Simbody's Gimbal: the same transform as Ball */
+    MSK_JOINT_FREE       /* Simbody's Free with Euler angles, coordinates (rx, ry,
+                            rz, tx, ty, tz): Rx Ry Rz body-fixed, p_FM = (tx, ty,
+                            tz) in F, not rotated */
 } msk_joint_type;
 
 typedef struct msk_transform_axis {

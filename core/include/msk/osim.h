@@ -1,7 +1,8 @@
 /* msk/osim.h - read an OpenSim 4.x .osim document into an msk_model, and write
  * a scaled model back as .osim.
  *
- * Supported: Body, CustomJoint / PinJoint / UniversalJoint / WeldJoint with
+ * Supported: Body, CustomJoint / PinJoint / UniversalJoint / WeldJoint / SliderJoint /
+ * PlanarJoint / BallJoint / GimbalJoint / FreeJoint with
  * PhysicalOffsetFrames, Coordinate, Constant / LinearFunction /
  * PolynomialFunction / SimmSpline / MultiplierFunction, an enforced
  * CoordinateCouplerConstraint with one independent coordinate (not chained,

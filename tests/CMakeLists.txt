@@ -150,7 +150,8 @@ set_tests_properties(kill_resume PROPERTIES ENVIRONMENT "MSK_SHARED=${MSK_SHARED
 # Two committed networks retrained from the default recipe, bit for bit. The
 # committed networks were trained by an AVX-512 build of the training kernel
 # (its float sums go 16 lanes at a time; an AVX2 build sums 8 at a time and
-# ends ~1e-7 away): the test reports ctest's skip for other builds.
+# ends ~1e-7 away), without sanitizers (their instrumentation changes how the
+# kernel is vectorised): the test reports ctest's skip for other builds.
 include(CheckCSourceCompiles)
 list(JOIN MSK_FAST_FLAGS " " CMAKE_REQUIRED_FLAGS)
 check_c_source_compiles("#ifndef __AVX512F__\n#error no AVX-512\n#endif\nint main(void) { return 0; }"
@@ -159,7 +160,7 @@ unset(CMAKE_REQUIRED_FLAGS)
 add_test(NAME retrain_committed
          COMMAND ${BASH} ${CMAKE_CURRENT_SOURCE_DIR}/retrain_committed.sh $<TARGET_FILE:sampler> $<TARGET_FILE:trainer>
                  $<TARGET_FILE:weights_equal> ${CMAKE_SOURCE_DIR}/weights/Hamner_modified
-                 $<IF:$<BOOL:${MSK_TRAINER_AVX512}>,avx512,other>)
+                 $<IF:$<AND:$<BOOL:${MSK_TRAINER_AVX512}>,$<NOT:$<BOOL:${MSK_SANITIZE}>>,$<NOT:$<BOOL:${MSK_FUZZ}>>>,avx512,other>)
 set_tests_properties(retrain_committed PROPERTIES ENVIRONMENT "MSK_SHARED=${MSK_SHARED}" TIMEOUT 600
                      SKIP_RETURN_CODE 77)
 

@@ -5,12 +5,13 @@
 # a muscle's samples do not depend on the others sampled with it) and
 # trained with the default settings (1000 epochs) give the committed files'
 # samples_sha256 and, bit for bit, their networks.
-# ISA (avx512 or other): the training kernel's vector width of this build;
-# the committed networks come from an AVX-512 build, so others skip (77).
+# ISA (avx512 or other): whether this build's training kernel computes as
+# the one that made the committed networks (AVX-512, no sanitizers); others
+# skip (77).
 set -uo pipefail
 sampler=$1 trainer=$2 weights_equal=$3 weights=$4 isa=${5:-avx512}
 if [[ $isa != avx512 ]]; then
-    echo "SKIP: the training kernel is not built for AVX-512 (MSK_ARCH); the committed networks are reproduced bit for bit by AVX-512 builds only"
+    echo "SKIP: not an AVX-512 build without sanitizers; the committed networks are reproduced bit for bit by such builds only"
     exit 77
 fi
 shared=${MSK_SHARED:-../shared}

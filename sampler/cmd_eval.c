@@ -4,7 +4,9 @@
  * Input columns are coordinate names (model units) and scale.<body>.x|y|z; a
  * coordinate not given takes its default, a factor not given is 1. Output:
  * <muscle>.length and <muscle>.moment_arm.<coordinate> for each of the
- * muscle's coordinates (spec 3b), muscles in model order or as listed. */
+ * muscle's coordinates (spec 3b), muscles in model order or as listed; the
+ * list may name path forces too (PathActuator, PathSpring, ...), whose
+ * columns are the same. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -18,13 +20,21 @@
 #include "msk/tsv.h"
 #include "sampler.h"
 
+/* One output path: a muscle (its geometry in msk_data) or a path force
+ * (computed per row). */
+typedef struct eval_path {
+    int index;            /* in m->muscles or m->path_forces */
+    int is_path_force;
+} eval_path;
+
 typedef struct eval_state {
     msk_model *model;     /* generic, as read */
     msk_tsv *input;
     int *coord_col;       /* ncoord: input column, or -1 for the default */
     int *scale_col;       /* nbody x 3: input column, or -1 for 1 */
-    int *muscles;         /* output muscles */
-    int nmuscle;
+    eval_path *paths;     /* output muscles and path forces */
+    int npath;
+    double *arms;         /* ncoord: a path force's moment arms */
     double *factors;      /* nbody x 3 of the current row */
     double *cached;       /* nbody x 3 the cached scaled model was made with */
     msk_model *scaled;    /* cache: consecutive rows often share factors */
@@ -42,7 +52,8 @@ static void eval_free(eval_state *s)
     msk_tsv_destroy(s->input);
     free(s->coord_col);
     free(s->scale_col);
-    free(s->muscles);
+    free(s->paths);
+    free(s->arms);
     free(s->factors);
     free(s->cached);
 }
@@ -108,30 +119,55 @@ static int map_columns(eval_state *s, msk_error *err)
     return MSK_OK;
 }
 
-static int add_muscle(eval_state *s, const char *name, msk_error *err)
+static const msk_path *path_of(const msk_model *m, eval_path p)
 {
-    int i = msk_model_muscle(s->model, name);
-    if (i < 0)
-        return msk_error_set(err, "--muscles: unknown muscle '%.200s'", name);
-    for (int k = 0; k < s->nmuscle; k++)
-        if (s->muscles[k] == i)
-            return msk_error_set(err, "--muscles: muscle '%.200s' listed twice",
+    return p.is_path_force ? &m->path_forces[p.index].path
+                           : &m->muscles[p.index].path;
+}
+
+/* The path's coordinates: its range of the coordinate list of its kind. */
+static const int *coords_of(const msk_model *m, eval_path p)
+{
+    const int *list = p.is_path_force ? m->path_force_coords : m->muscle_coords;
+    return list + path_of(m, p)->coord_adr;
+}
+
+static const char *name_of(const msk_model *m, eval_path p)
+{
+    return MSK_NAME(m, p.is_path_force ? m->path_forces[p.index].name
+                                       : m->muscles[p.index].name);
+}
+
+/* Names are unique across muscles and path forces (the reader checks). */
+static int add_path(eval_state *s, const char *name, msk_error *err)
+{
+    eval_path p = {msk_model_muscle(s->model, name), 0};
+    if (p.index < 0)
+        p = (eval_path){msk_model_path_force(s->model, name), 1};
+    if (p.index < 0)
+        return msk_error_set(err, "--muscles: unknown muscle or path force "
+                             "'%.200s'", name);
+    for (int k = 0; k < s->npath; k++)
+        if (s->paths[k].index == p.index &&
+            s->paths[k].is_path_force == p.is_path_force)
+            return msk_error_set(err, "--muscles: '%.200s' listed twice",
                                  name);
-    s->muscles[s->nmuscle++] = i;
+    s->paths[s->npath++] = p;
     return MSK_OK;
 }
 
-/* The muscles to print: all in model order, or a comma-separated list. */
-static int select_muscles(eval_state *s, const char *list, msk_error *err)
+/* What to print: all muscles in model order (path forces only when listed),
+ * or a comma-separated list. */
+static int select_paths(eval_state *s, const char *list, msk_error *err)
 {
     const msk_model *m = s->model;
-    size_t cap = (size_t)m->nmuscle + 1;
-    s->muscles = malloc(cap * sizeof *s->muscles);
-    if (!s->muscles)
+    size_t cap = (size_t)m->nmuscle + (size_t)m->npath_force + 1;
+    s->paths = malloc(cap * sizeof *s->paths);
+    if (!s->paths)
         return msk_error_set(err, "out of memory");
     if (!list) {
         for (int i = 0; i < m->nmuscle; i++)
-            s->muscles[s->nmuscle++] = i;
+            s->paths[s->npath++] = (eval_path){i, 0};
         return MSK_OK;
     }
     char name[256];
@@ -141,11 +177,11 @@ static int select_muscles(eval_state *s, const char *list, msk_error *err)
             return msk_error_set(err, "--muscles: empty muscle name in '%.200s'",
                                  list);
         if (len >= sizeof name)
-            return msk_error_set(err, "--muscles: unknown muscle '%.*s...'",
-                                 40, p);
+            return msk_error_set(err, "--muscles: unknown muscle or path "
+                                 "force '%.*s...'", 40, p);
         memcpy(name, p, len);
         name[len] = '\0';
-        if (add_muscle(s, name, err))
+        if (add_path(s, name, err))
             return MSK_FAIL;
         p += len;
         if (!*p)
@@ -156,13 +192,14 @@ static int select_muscles(eval_state *s, const char *list, msk_error *err)
 static void print_header(const eval_state *s, FILE *out)
 {
     const msk_model *m = s->model;
-    for (int k = 0; k < s->nmuscle; k++) {
-        const msk_muscle *mu = &m->muscles[s->muscles[k]];
-        const char *name = MSK_NAME(m, mu->name);
+    for (int k = 0; k < s->npath; k++) {
+        const msk_path *path = path_of(m, s->paths[k]);
+        const int *coords = coords_of(m, s->paths[k]);
+        const char *name = name_of(m, s->paths[k]);
         fprintf(out, "%s%s.length", k ? "\t" : "", name);
-        for (int c = 0; c < mu->ncoord; c++)
+        for (int c = 0; c < path->ncoord; c++)
             fprintf(out, "\t%s.moment_arm.%s", name,
-                    MSK_NAME(m, m->coords[m->muscle_coords[mu->coord_adr + c]].name));
+                    MSK_NAME(m, m->coords[coords[c]].name));
     }
     fputc('\n', out);
 }
@@ -213,23 +250,39 @@ static const msk_model *scaled_model(eval_state *s, int r, msk_error *err)
     return s->scaled;
 }
 
-static int print_row(const eval_state *s, int r, FILE *out, msk_error *err)
+/* After msk_geometry on `scaled`: muscles' values are in s->data, path
+ * forces' are computed here (their coordinate lists are the generic model's,
+ * whose coordinate indices the scaled model shares). */
+static int print_row(eval_state *s, const msk_model *scaled, int r, FILE *out,
+                     msk_error *err)
 {
     const msk_model *m = s->model;
-    const msk_data *d = s->data;
-    for (int k = 0; k < s->nmuscle; k++) {
-        const msk_muscle *mu = &m->muscles[s->muscles[k]];
+    msk_data *d = s->data;
+    for (int k = 0; k < s->npath; k++) {
+        eval_path p = s->paths[k];
+        const msk_path *path = path_of(m, p);
+        double length;
+        const double *arms;
+        if (p.is_path_force) {
+            length = msk_path_force_length(scaled, d, p.index, path->ncoord,
+                                           coords_of(m, p), s->arms);
+            arms = s->arms;
+        } else {
+            length = d->length[p.index];
+            arms = d->moment_arm + path->coord_adr;
+        }
         /* A NaN here would be a bug upstream; refuse to print it as data. */
-        int finite = isfinite(d->length[s->muscles[k]]);
-        for (int c = 0; c < mu->ncoord; c++)
-            finite = finite && isfinite(d->moment_arm[mu->coord_adr + c]);
+        int finite = isfinite(length);
+        for (int c = 0; c < path->ncoord; c++)
+            finite = finite && isfinite(arms[c]);
         if (!finite)
-            return msk_error_set(err, "%s:%d: muscle '%s': geometry is not "
+            return msk_error_set(err, "%s:%d: %s '%s': geometry is not "
                                  "finite", s->input->name, s->input->line[r],
-                                 MSK_NAME(m, mu->name));
-        fprintf(out, "%s%.17g", k ? "\t" : "", d->length[s->muscles[k]]);
-        for (int c = 0; c < mu->ncoord; c++)
-            fprintf(out, "\t%.17g", d->moment_arm[mu->coord_adr + c]);
+                                 p.is_path_force ? "path force" : "muscle",
+                                 name_of(m, p));
+        fprintf(out, "%s%.17g", k ? "\t" : "", length);
+        for (int c = 0; c < path->ncoord; c++)
+            fprintf(out, "\t%.17g", arms[c]);
     }
     fputc('\n', out);
     return MSK_OK;
@@ -250,10 +303,12 @@ static int setup(eval_state *s, const char *model_path, const char *generic_path
     s->scale_col = malloc(nf * sizeof *s->scale_col);
     s->factors = malloc(nf * sizeof *s->factors);
     s->cached = malloc(nf * sizeof *s->cached);
+    s->arms = malloc(((size_t)m->ncoord + 1) * sizeof *s->arms);
     /* One msk_data serves every scaled model: its size depends only on
        counts, which scaling does not change. */
     s->data = msk_data_create(m);
-    if (!s->coord_col || !s->scale_col || !s->factors || !s->cached || !s->data)
+    if (!s->coord_col || !s->scale_col || !s->factors || !s->cached ||
+        !s->arms || !s->data)
         return msk_error_set(err, "out of memory");
     for (int k = 0; k < m->ncoord; k++)
         s->coord_col[k] = -1;
@@ -261,7 +316,7 @@ static int setup(eval_state *s, const char *model_path, const char *generic_path
         s->scale_col[i] = -1;
     if (map_columns(s, err))
         return MSK_FAIL;
-    return select_muscles(s, muscles, err);
+    return select_paths(s, muscles, err);
 }
 
 int sampler_eval(const char *model_path, const char *generic_path, const char *plan_path,
@@ -279,7 +334,7 @@ int sampler_eval(const char *model_path, const char *generic_path, const char *p
             break;
         }
         msk_geometry(scaled, s.data);
-        status = print_row(&s, r, out, err);
+        status = print_row(&s, scaled, r, out, err);
     }
     eval_free(&s);
     return status;

@@ -103,6 +103,23 @@ static void print_muscles(FILE *out, const msk_model *m)
     }
 }
 
+/* Path forces (PathActuator, PathSpring, other classes): geometry only, so
+ * their own section; the muscle stages never see them. */
+static void print_path_forces(FILE *out, const msk_model *m)
+{
+    fprintf(out, "path_forces\t%d\npath_force\tclass\tpoints\tcoordinates\tbodies\n",
+            m->npath_force);
+    for (int i = 0; i < m->npath_force; i++) {
+        const msk_path_force *pf = &m->path_forces[i];
+        fprintf(out, "%s\t%s\t%d\t", MSK_NAME(m, pf->name), MSK_NAME(m, pf->class_name),
+                pf->path.npoint);
+        print_list(out, m, m->path_force_coords + pf->path.coord_adr, pf->path.ncoord, 0);
+        fputc('\t', out);
+        print_list(out, m, m->path_force_bodies + pf->path.body_adr, pf->path.nbody, 1);
+        fputc('\n', out);
+    }
+}
+
 int sampler_info(const char *model_path, const char *generic_path, const char *plan_path, FILE *out,
                  msk_error *err)
 {
@@ -113,16 +130,18 @@ int sampler_info(const char *model_path, const char *generic_path, const char *p
     fprintf(out, "counts\tbodies\t%d\tjoints\t%d\tcoordinates\t%d\tmuscles\t%d\t"
                  "muscle_coordinates\t%d\tmuscle_bodies\t%d\tpath_points\t%d\t"
                  "markers\t%d\tcontact_geometry\t%d\tcontact_forces\t%d\t"
-                 "total_mass\t%.10g\n",
+                 "path_forces\t%d\ttotal_mass\t%.10g\n",
             m->nbody, m->njoint, m->ncoord, m->nmuscle, m->nmuscle_coord,
             m->nmuscle_body, m->npoint, m->nmarker, m->ngeometry, m->ncontact,
-            msk_model_total_mass(m));
+            m->npath_force, msk_model_total_mass(m));
     fputc('\n', out);
     print_bodies(out, m);
     fputc('\n', out);
     print_coordinates(out, m);
     fputc('\n', out);
     print_muscles(out, m);
+    fputc('\n', out);
+    print_path_forces(out, m);
     msk_model_destroy(m);
     return MSK_OK;
 }

@@ -7,6 +7,8 @@
  * --generic: take each muscle's coordinates and bodies from the generic model
  * (spec 3b) when M is a scaled model; --plan: by that plan's coordinate rule
  * and ranges (data/README.md, "Plans"), as `sampler run --plan` does.
+ * eval --muscles may also name path forces (PathActuator, PathSpring, ...:
+ * the `path_forces` section of info); without it eval prints muscles only.
  *   sampler run   --model M.osim --out data/NAME.h5 [--models N] [--seed S]
  *                 [--threads N] [--muscles a,b,...] [--plan PLAN] [--resume] [--force]
  *   sampler export --data F.h5 --muscle NAME

@@ -119,6 +119,12 @@ L=$(line_of '<objects />' "$W")
 variant path_wrap "${L}s|<objects />|<objects>\n<PathWrap name=\"pw\"><wrap_object>cyl</wrap_object></PathWrap>\n</objects>|" &&
     bad path_wrap $((L + 1)) "muscle '[^']+': path wrap PathWrap 'pw' is not supported"
 
+# Forces with a GeometryPath that are not the supported muscles are path
+# forces (geometry only); a PathActuator needs one.
+L=$(line_of '<objects>' "$forceset")
+variant path_actuator_no_path "${L}s|<objects>|<objects>\n<PathActuator name=\"pa\"><optimal_force>10</optimal_force></PathActuator>|" &&
+    bad path_actuator_no_path $((L + 1)) "PathActuator 'pa' has no GeometryPath$"
+
 # Constraints: an enforced CoordinateCouplerConstraint with one independent
 # coordinate is read; other constraints are refused unless not enforced
 # (<isEnforced>false, or the older <isDisabled>true).

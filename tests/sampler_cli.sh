@@ -122,7 +122,7 @@ expect 1 "bad9.tsv:2: column 'scale.femur_l.x'.*positive" ev --input "$tmp/bad9.
 printf 'knee_angle_l\n0\x00\n' >"$tmp/bad10.tsv"
 expect 1 "bad10.tsv:2: NUL" ev --input "$tmp/bad10.tsv"
 expect 1 "/nonexistent.tsv" ev --input /nonexistent.tsv
-expect 1 "unknown muscle 'nope'" ev --input "$tmp/in.tsv" --muscles vas_med_l,nope
+expect 1 "unknown muscle or path force 'nope'" ev --input "$tmp/in.tsv" --muscles vas_med_l,nope
 expect 1 "listed twice" ev --input "$tmp/in.tsv" --muscles vas_med_l,vas_med_l
 expect 1 "empty muscle name" ev --input "$tmp/in.tsv" --muscles vas_med_l,
 if [[ -w /dev/full ]]; then
@@ -189,6 +189,65 @@ expect 0 "" "$sampler" run --model "$leg" --models 4 --plan "$tmp/small.plan" --
 h5dump -a plan "$tmp/leg6dof9musc.h5" | grep -q "range knee_angle_r " || fail "leg6dof9musc: knee_angle_r has no sampling range"
 h5dump -A "$tmp/leg6dof9musc.h5" | grep -q "knee_angle_pat_r" && fail "leg6dof9musc: knee_angle_pat_r in the samples or the plan"
 h5dump -n "$tmp/leg6dof9musc.h5" | grep -q "/muscles/vas_int_r" || fail "leg6dof9musc: vas_int_r not sampled"
+
+# Path forces (PathActuator, PathSpring): their own info section, eval
+# columns when --muscles names them, never among the muscles.
+cat >"$tmp/path_forces.osim" <<'OSIM'
+<?xml version="1.0" encoding="UTF-8"?>
+<OpenSimDocument Version="40000"><Model name="path_forces">
+<BodySet><objects>
+<Body name="thigh"><mass>1</mass><mass_center>0 0 0</mass_center><inertia>1 1 1 0 0 0</inertia></Body>
+<Body name="shank"><mass>1</mass><mass_center>0 0 0</mass_center><inertia>1 1 1 0 0 0</inertia></Body>
+</objects></BodySet>
+<JointSet><objects>
+<WeldJoint name="hip"><socket_parent_frame>ground</socket_parent_frame><socket_child_frame>thigh</socket_child_frame></WeldJoint>
+<PinJoint name="knee"><socket_parent_frame>thigh</socket_parent_frame><socket_child_frame>shank</socket_child_frame>
+<coordinates><Coordinate name="knee_angle"><range>-2 0</range></Coordinate></coordinates></PinJoint>
+</objects></JointSet>
+<ForceSet><objects>
+<Thelen2003Muscle name="vastus"><max_isometric_force>100</max_isometric_force><optimal_fiber_length>0.1</optimal_fiber_length>
+<tendon_slack_length>0.2</tendon_slack_length><pennation_angle_at_optimal>0</pennation_angle_at_optimal>
+<GeometryPath><PathPointSet><objects>
+<PathPoint><socket_parent_frame>/bodyset/thigh</socket_parent_frame><location>0.05 0.2 0</location></PathPoint>
+<PathPoint><socket_parent_frame>/bodyset/shank</socket_parent_frame><location>0.04 -0.1 0</location></PathPoint>
+</objects></PathPointSet></GeometryPath></Thelen2003Muscle>
+<PathSpring name="tendon_spring"><resting_length>0.3</resting_length><stiffness>1000</stiffness><dissipation>0.1</dissipation>
+<GeometryPath><PathPointSet><objects>
+<PathPoint><socket_parent_frame>/bodyset/thigh</socket_parent_frame><location>-0.05 0.2 0</location></PathPoint>
+<PathPoint><socket_parent_frame>/bodyset/shank</socket_parent_frame><location>-0.04 -0.1 0</location></PathPoint>
+</objects></PathPointSet></GeometryPath></PathSpring>
+</objects></ForceSet>
+</Model></OpenSimDocument>
+OSIM
+expect 0 "" "$sampler" info --model "$tmp/path_forces.osim"
+grep -Eq $'^counts\t.*\tmuscles\t1\t.*\tpath_forces\t1\t' "$tmp/out" ||
+    fail "path forces: counts: $(grep '^counts' "$tmp/out")"
+grep -q $'^path_forces\t1$' "$tmp/out" || fail "path forces: no path_forces section"
+grep -q $'^tendon_spring\tPathSpring\t2\tknee_angle\tthigh,shank$' "$tmp/out" ||
+    fail "path forces: tendon_spring row: $(grep '^tendon_spring' "$tmp/out")"
+printf 'knee_angle\n-1\n' >"$tmp/knee.tsv"
+expect 0 "" "$sampler" eval --model "$tmp/path_forces.osim" --input "$tmp/knee.tsv" --muscles tendon_spring,vastus
+[[ $(head -n 1 "$tmp/out") == $'tendon_spring.length\ttendon_spring.moment_arm.knee_angle\tvastus.length\tvastus.moment_arm.knee_angle' ]] ||
+    fail "path forces: eval header: $(head -n 1 "$tmp/out")"
+awk -F'\t' 'NR == 2 && NF == 4 && $1 > 0.2 && $1 < 0.4 && $2 != 0 { ok = 1 } END { exit !ok }' "$tmp/out" ||
+    fail "path forces: eval row: $(sed -n 2p "$tmp/out")"
+expect 0 "" "$sampler" eval --model "$tmp/path_forces.osim" --input "$tmp/knee.tsv"
+[[ $(head -n 1 "$tmp/out") == $'vastus.length\tvastus.moment_arm.knee_angle' ]] ||
+    fail "path forces: eval without --muscles: $(head -n 1 "$tmp/out")"
+# Scaling moves the path forces' points like the muscles': the scaled file
+# gives what eval computes from scale columns.
+printf 'body\tx\ty\tz\nthigh\t1.1\t1.2\t1.3\nshank\t0.9\t0.8\t1\n' >"$tmp/path_forces_scales.tsv"
+expect 0 "" "$sampler" scale --model "$tmp/path_forces.osim" --scales "$tmp/path_forces_scales.tsv" \
+    --out "$tmp/path_forces_scaled.osim"
+expect 0 "" "$sampler" eval --model "$tmp/path_forces_scaled.osim" --input "$tmp/knee.tsv" --muscles tendon_spring
+mv "$tmp/out" "$tmp/path_forces_scaled.txt"
+printf 'knee_angle\tscale.thigh.x\tscale.thigh.y\tscale.thigh.z\tscale.shank.x\tscale.shank.y\tscale.shank.z\n-1\t1.1\t1.2\t1.3\t0.9\t0.8\t1\n' \
+    >"$tmp/knee_scaled.tsv"
+expect 0 "" "$sampler" eval --model "$tmp/path_forces.osim" --input "$tmp/knee_scaled.tsv" --muscles tendon_spring
+cmp -s "$tmp/out" "$tmp/path_forces_scaled.txt" ||
+    fail "path forces: scaled file $(tail -n 1 "$tmp/path_forces_scaled.txt") vs scale columns $(tail -n 1 "$tmp/out")"
+expect 1 "unknown muscle 'tendon_spring'" "$sampler" run --model "$tmp/path_forces.osim" --models 2 \
+    --muscles tendon_spring --out "$tmp/path_forces.h5"
 
 # --help ends with a newline (it must not run into the prompt)
 [[ $("$sampler" --help | tail -c 1 | od -An -c | tr -d ' ') == '\n' ]] || fail "--help does not end with a newline"

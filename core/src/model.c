@@ -40,6 +40,9 @@ msk_model *msk_model_copy(const msk_model *m)
     DUP(muscles, m->nmuscle);
     DUP(muscle_coords, m->nmuscle_coord);
     DUP(muscle_bodies, m->nmuscle_body);
+    DUP(path_forces, m->npath_force);
+    DUP(path_force_coords, m->npath_force_coord);
+    DUP(path_force_bodies, m->npath_force_body);
     DUP(body_coord, m->nbody * m->ncoord);
     DUP(geometry, m->ngeometry);
     DUP(contacts, m->ncontact);
@@ -65,6 +68,9 @@ void msk_model_destroy(msk_model *m)
     free(m->muscles);
     free(m->muscle_coords);
     free(m->muscle_bodies);
+    free(m->path_forces);
+    free(m->path_force_coords);
+    free(m->path_force_bodies);
     free(m->body_coord);
     free(m->geometry);
     free(m->contacts);
@@ -82,6 +88,7 @@ int msk_model_body(const msk_model *m, const char *name) { FIND_BY_NAME(bodies, 
 int msk_model_coordinate(const msk_model *m, const char *name) { FIND_BY_NAME(coords, ncoord); }
 int msk_model_muscle(const msk_model *m, const char *name) { FIND_BY_NAME(muscles, nmuscle); }
 int msk_model_joint(const msk_model *m, const char *name) { FIND_BY_NAME(joints, njoint); }
+int msk_model_path_force(const msk_model *m, const char *name) { FIND_BY_NAME(path_forces, npath_force); }
 
 int msk_model_coupler_of(const msk_model *m, int k)
 {

@@ -3,9 +3,10 @@
  * The reader walks the document tree and fills an msk_model; whatever it does
  * not understand that could change the geometry (wrap objects, constraints
  * other than a CoordinateCouplerConstraint with one independent coordinate,
- * other joints, functions, path points or path actuators) is refused with
- * "file:line: message" rather than silently ignored, so a model that loads is
- * a model whose geometry is reproduced exactly.
+ * other joints, functions or path points) is refused with "file:line:
+ * message" rather than silently ignored, so a model that loads is a model
+ * whose geometry is reproduced exactly. Forces with a GeometryPath that are
+ * not the supported muscles are read as path forces: geometry only.
  *
  * The writer re-reads the source document and changes only numbers (and adds
  * MultiplierFunction wrappers), so that comments, display properties and every
@@ -51,7 +52,7 @@ typedef struct ctx {
     msk_error *err;
     msk_model *m;          /* reader: the model being filled               */
     const msk_model *sm;   /* writer: the scaled model whose numbers go out */
-    int cap_body, cap_joint, cap_coord, cap_coupler, cap_point, cap_muscle;
+    int cap_body, cap_joint, cap_coord, cap_coupler, cap_point, cap_muscle, cap_path_force;
     int cap_geom, cap_contact, cap_marker;
 } ctx;
 
@@ -878,7 +879,7 @@ static int read_joint(ctx *c, xmlNode *je)
 }
 
 /* ======================================================================
- * Muscles and their paths
+ * Muscles, path forces and their paths
  * ====================================================================== */
 
 static int point_type(const xmlNode *pe, msk_point_type *t)
@@ -907,7 +908,8 @@ static int read_moving_axes(ctx *c, const xmlNode *pe, msk_path_point *p, const 
     return MSK_OK;
 }
 
-static int read_path_point(ctx *c, xmlNode *pe, const char *muscle)
+/* `kind` and `owner` name the force in messages ("muscle 'soleus_r'"). */
+static int read_path_point(ctx *c, xmlNode *pe, const char *kind, const char *owner)
 {
     msk_model *m = c->m;
     char name[NAME_LEN], who[DESC_LEN];
@@ -916,7 +918,7 @@ static int read_path_point(ctx *c, xmlNode *pe, const char *muscle)
     p.coord = -1;
     for (int a = 0; a < 3; a++) p.move_coord[a] = p.move_fn[a] = -1;
     if (!point_type(pe, &p.type))
-        return fail(c, pe, "muscle '%s': unsupported path point type '%s'", muscle,
+        return fail(c, pe, "%s '%s': unsupported path point type '%s'", kind, owner,
                     (const char *)pe->name);
     describe(pe, who, sizeof who);
     if (get_name(c, pe, name, OPTIONAL) || socket_body(c, pe, "socket_parent_frame", &p.body))
@@ -951,14 +953,43 @@ static xmlNode *path_points(const xmlNode *fe)
     return child(child(child(fe, "GeometryPath"), "PathPointSet"), "objects");
 }
 
+/* Muscles and path forces share one name space: `sampler eval --muscles`
+   names either. */
+static int unique_force_name(ctx *c, const xmlNode *fe, const char *name)
+{
+    if (msk_model_muscle(c->m, name) >= 0) return fail(c, fe, "duplicate muscle name '%s'", name);
+    if (msk_model_path_force(c->m, name) >= 0) return fail(c, fe, "duplicate path force name '%s'", name);
+    return MSK_OK;
+}
+
+/* The GeometryPath of force fe: its points appended to m->points. */
+static int read_geometry_path(ctx *c, xmlNode *fe, const char *kind, const char *name, msk_path *path)
+{
+    msk_model *m = c->m;
+    char d[DESC_LEN];
+    const xmlNode *gp = child(fe, "GeometryPath");
+    if (!gp) return fail(c, fe, "%s has no GeometryPath", describe(fe, d, sizeof d));
+    const xmlNode *pw = first_elem(child(child(gp, "PathWrapSet"), "objects"));
+    if (pw)
+        return fail(c, pw, "%s '%s': path wrap %s is not supported (wrapping is not implemented)",
+                    kind, name, describe(pw, d, sizeof d));
+    path->point_adr = m->npoint;
+    for (xmlNode *pe = first_elem(path_points(fe)); pe; pe = next_elem(pe))
+        if (read_path_point(c, pe, kind, name)) return MSK_FAIL;
+    path->npoint = m->npoint - path->point_adr;
+    if (path->npoint < 2)
+        return fail(c, gp, "%s '%s' has %d path point%s (needs at least 2)", kind, name, path->npoint,
+                    path->npoint == 1 ? "" : "s");
+    return MSK_OK;
+}
+
 static int read_muscle(ctx *c, xmlNode *fe, msk_muscle_type type)
 {
     msk_model *m = c->m;
-    char name[NAME_LEN], d[DESC_LEN];
+    char name[NAME_LEN];
     msk_muscle mu;
     memset(&mu, 0, sizeof mu);
-    if (get_name(c, fe, name, REQUIRED)) return MSK_FAIL;
-    if (msk_model_muscle(m, name) >= 0) return fail(c, fe, "duplicate muscle name '%s'", name);
+    if (get_name(c, fe, name, REQUIRED) || unique_force_name(c, fe, name)) return MSK_FAIL;
     mu.type = type;
     mu.v_max = 10;   /* class default; absent in most models */
     const num_field f[] = {
@@ -968,25 +999,61 @@ static int read_muscle(ctx *c, xmlNode *fe, msk_muscle_type type)
         { "pennation_angle_at_optimal", 1, &mu.pennation, REQUIRED },
         { "max_contraction_velocity", 1, &mu.v_max, OPTIONAL },
     };
-    if (read_fields(c, fe, f, 5)) return MSK_FAIL;
-    const xmlNode *gp = child(fe, "GeometryPath");
-    if (!gp) return fail(c, fe, "%s has no GeometryPath", describe(fe, d, sizeof d));
-    const xmlNode *pw = first_elem(child(child(gp, "PathWrapSet"), "objects"));
-    if (pw)
-        return fail(c, pw, "muscle '%s': path wrap %s is not supported (wrapping is not implemented)",
-                    name, describe(pw, d, sizeof d));
-    mu.point_adr = m->npoint;
-    for (xmlNode *pe = first_elem(path_points(fe)); pe; pe = next_elem(pe))
-        if (read_path_point(c, pe, name)) return MSK_FAIL;
-    mu.npoint = m->npoint - mu.point_adr;
-    if (mu.npoint < 2)
-        return fail(c, gp, "muscle '%s' has %d path point%s (needs at least 2)", name, mu.npoint,
-                    mu.npoint == 1 ? "" : "s");
-    if (add_name(c, fe, name, &mu.name)) return MSK_FAIL;
+    if (read_fields(c, fe, f, 5) || read_geometry_path(c, fe, "muscle", name, &mu.path) ||
+        add_name(c, fe, name, &mu.name))
+        return MSK_FAIL;
     msk_muscle *slot = grow(c, &m->muscles, m->nmuscle, &c->cap_muscle, sizeof *slot);
     if (!slot) return MSK_FAIL;
     *slot = mu;
     m->nmuscle++;
+    return MSK_OK;
+}
+
+static msk_path_force_type path_force_type(const xmlNode *fe)
+{
+    if (is(fe, "PathActuator")) return MSK_PATH_ACTUATOR;
+    if (is(fe, "PathSpring")) return MSK_PATH_SPRING;
+    return MSK_PATH_OTHER;
+}
+
+/* PathActuator and PathSpring always have a path (one without a GeometryPath,
+   OpenSim 4.5's FunctionBasedPath say, is refused when read); any other
+   force with a GeometryPath of its own is a path force of class OTHER. */
+static int is_path_force(const xmlNode *fe)
+{
+    return path_force_type(fe) != MSK_PATH_OTHER || child(fe, "GeometryPath");
+}
+
+/* A force with a GeometryPath that is no muscle the stages model: its path,
+   class name and the cheap parameters of PathActuator and PathSpring
+   (OpenSim 4 property names; absent ones keep OpenSim's defaults). */
+static int read_path_force(ctx *c, xmlNode *fe)
+{
+    msk_model *m = c->m;
+    char name[NAME_LEN];
+    msk_path_force pf;
+    memset(&pf, 0, sizeof pf);
+    pf.type = path_force_type(fe);
+    pf.optimal_force = 1;
+    pf.resting_length = pf.stiffness = pf.dissipation = NAN;
+    const num_field actuator[] = {
+        { "optimal_force", 1, &pf.optimal_force, OPTIONAL },
+    };
+    const num_field spring[] = {
+        { "resting_length", 1, &pf.resting_length, OPTIONAL },
+        { "stiffness", 1, &pf.stiffness, OPTIONAL },
+        { "dissipation", 1, &pf.dissipation, OPTIONAL },
+    };
+    if (get_name(c, fe, name, REQUIRED) || unique_force_name(c, fe, name) ||
+        (pf.type == MSK_PATH_ACTUATOR && read_fields(c, fe, actuator, 1)) ||
+        (pf.type == MSK_PATH_SPRING && read_fields(c, fe, spring, 3)) ||
+        read_geometry_path(c, fe, "path force", name, &pf.path) || add_name(c, fe, name, &pf.name) ||
+        add_name(c, fe, (const char *)fe->name, &pf.class_name))
+        return MSK_FAIL;
+    msk_path_force *slot = grow(c, &m->path_forces, m->npath_force, &c->cap_path_force, sizeof *slot);
+    if (!slot) return MSK_FAIL;
+    *slot = pf;
+    m->npath_force++;
     return MSK_OK;
 }
 
@@ -1080,8 +1147,9 @@ static int read_force(ctx *c, xmlNode *fe)
     msk_muscle_type t;
     if (muscle_type(fe, &t)) return read_muscle(c, fe, t);
     if (is(fe, "SmoothSphereHalfSpaceForce")) return read_contact(c, fe);
+    if (is_path_force(fe)) return read_path_force(c, fe);
     if (has_descendant(fe, "GeometryPath"))
-        return fail(c, fe, "unsupported path force %s (supported: Thelen2003Muscle, Millard2012EquilibriumMuscle, DeGrooteFregly2016Muscle)",
+        return fail(c, fe, "unsupported path force %s (its GeometryPath is not the force's own property)",
                     describe(fe, d, sizeof d));
     return MSK_OK;   /* forces without a path do not change the geometry */
 }
@@ -1590,28 +1658,56 @@ static int write_joint(ctx *c, xmlNode *je)
     return is(je, "CustomJoint") ? write_transform_axes(c, je, jt, name) : MSK_OK;
 }
 
-static int write_path_point(ctx *c, xmlNode *pe, const msk_path_point *p, const char *muscle)
+static int write_path_point(ctx *c, xmlNode *pe, const msk_path_point *p, const char *kind,
+                            const char *owner)
 {
     char loc[16];
     msk_point_type t;
     if (!point_type(pe, &t) || t != p->type)
-        return fail(c, pe, "muscle '%s': path point <%s> does not match the scaled model", muscle,
+        return fail(c, pe, "%s '%s': path point <%s> does not match the scaled model", kind, owner,
                     (const char *)pe->name);
     if (t != MSK_POINT_MOVING) return set_numbers(c, pe, "location", p->loc, 3);
     for (int a = 0; a < 3; a++) {
         snprintf(loc, sizeof loc, "%c_location", 'x' + a);
         xmlNode *fe = first_elem(child(pe, loc));
-        if (!fe) return fail(c, pe, "muscle '%s': MovingPathPoint without %s", muscle, loc);
+        if (!fe) return fail(c, pe, "%s '%s': MovingPathPoint without %s", kind, owner, loc);
         if (apply_multiplier(c, fe, p->move_fn[a])) return MSK_FAIL;
     }
     return MSK_OK;
+}
+
+/* The scaled locations of a force's path points. Points are matched by
+   position: names are optional and not unique. */
+static int write_path_points(ctx *c, xmlNode *fe, const char *kind, const char *name, const msk_path *path)
+{
+    int n = 0;
+    for (xmlNode *pe = first_elem(path_points(fe)); pe; pe = next_elem(pe)) n++;
+    if (n != path->npoint)
+        return fail(c, fe, "%s '%s': %d path points in the document, %d in the scaled model",
+                    kind, name, n, path->npoint);
+    int i = 0;
+    for (xmlNode *pe = first_elem(path_points(fe)); pe; pe = next_elem(pe), i++)
+        if (write_path_point(c, pe, &c->sm->points[path->point_adr + i], kind, name)) return MSK_FAIL;
+    return MSK_OK;
+}
+
+/* Path forces keep their parameters: OpenSim scales none of PathActuator's
+   or PathSpring's, only their path points. */
+static int write_path_force(ctx *c, xmlNode *fe)
+{
+    char name[NAME_LEN];
+    if (get_name(c, fe, name, REQUIRED)) return MSK_FAIL;
+    int k = msk_model_path_force(c->sm, name);
+    if (k < 0) return fail(c, fe, "path force '%s' is not in the scaled model", name);
+    return write_path_points(c, fe, "path force", name, &c->sm->path_forces[k].path);
 }
 
 static int write_force(ctx *c, xmlNode *fe)
 {
     char name[NAME_LEN];
     msk_muscle_type t;
-    if (!muscle_type(fe, &t)) return MSK_OK;
+    if (!muscle_type(fe, &t))
+        return is_path_force(fe) ? write_path_force(c, fe) : MSK_OK;
     if (get_name(c, fe, name, REQUIRED)) return MSK_FAIL;
     int k = msk_model_muscle(c->sm, name);
     if (k < 0) return fail(c, fe, "muscle '%s' is not in the scaled model", name);
@@ -1619,16 +1715,7 @@ static int write_force(ctx *c, xmlNode *fe)
     if (set_numbers(c, fe, "optimal_fiber_length", &mu->l_opt, 1) ||
         set_numbers(c, fe, "tendon_slack_length", &mu->l_ts, 1))
         return MSK_FAIL;
-    /* Points are matched by position: names are optional and not unique. */
-    int n = 0;
-    for (xmlNode *pe = first_elem(path_points(fe)); pe; pe = next_elem(pe)) n++;
-    if (n != mu->npoint)
-        return fail(c, fe, "muscle '%s': %d path points in the document, %d in the scaled model",
-                    name, n, mu->npoint);
-    int i = 0;
-    for (xmlNode *pe = first_elem(path_points(fe)); pe; pe = next_elem(pe), i++)
-        if (write_path_point(c, pe, &c->sm->points[mu->point_adr + i], name)) return MSK_FAIL;
-    return MSK_OK;
+    return write_path_points(c, fe, "muscle", name, &mu->path);
 }
 
 static int write_marker(ctx *c, xmlNode *me)

@@ -1,5 +1,7 @@
-/* path.c - muscle path geometry: active points, length, analytic moment arms,
- * lengthening velocity, and the per-muscle topology of spec section 3b. */
+/* path.c - path geometry of muscles and path forces: active points, length,
+ * analytic moment arms, lengthening velocity, and the per-path topology of
+ * spec section 3b. Muscles and path forces share every function here through
+ * msk_path; only the lists they index differ. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -130,10 +132,9 @@ static void body_point(const msk_data *d, int b, const double p[3], double out[3
     out[2] = R[6] * p[0] + R[7] * p[1] + R[8] * p[2] + o[2];
 }
 
-double msk_path_length(const msk_model *m, msk_data *d, int muscle, int ncoord,
-                       const int *coords, double *moment_arms)
+static double path_length(const msk_model *m, msk_data *d, const msk_path *mu, int ncoord,
+                          const int *coords, double *moment_arms)
 {
-    const msk_muscle *mu = &m->muscles[muscle];
     for (int c = 0; c < ncoord; c++) moment_arms[c] = 0.0;
     double length = 0.0;
     path_node nodes[2];
@@ -164,6 +165,18 @@ double msk_path_length(const msk_model *m, msk_data *d, int muscle, int ncoord,
         have_prev = 1;
     }
     return length;
+}
+
+double msk_path_length(const msk_model *m, msk_data *d, int muscle, int ncoord,
+                       const int *coords, double *moment_arms)
+{
+    return path_length(m, d, &m->muscles[muscle].path, ncoord, coords, moment_arms);
+}
+
+double msk_path_force_length(const msk_model *m, msk_data *d, int path_force, int ncoord,
+                             const int *coords, double *moment_arms)
+{
+    return path_length(m, d, &m->path_forces[path_force].path, ncoord, coords, moment_arms);
 }
 
 void msk_path_all(const msk_model *m, msk_data *d)
@@ -198,9 +211,9 @@ static int depth_of(const msk_model *m, int b)
     return n;
 }
 
-/* Marks on_path[] with every body on the tree path joining the muscle's point
+/* Marks on_path[] with every body on the tree path joining the path's point
  * bodies (the lowest common ancestor included). */
-static void mark_tree_path(const msk_model *m, const msk_muscle *mu, unsigned char *on_path)
+static void mark_tree_path(const msk_model *m, const msk_path *mu, unsigned char *on_path)
 {
     int lca = m->points[mu->point_adr].body;
     for (int i = 1; i < mu->npoint; i++) {
@@ -221,7 +234,7 @@ static void mark_tree_path(const msk_model *m, const msk_muscle *mu, unsigned ch
 
 /* Candidate coordinates: those of joints on the path, plus any a moving or
  * conditional point depends on. */
-static int candidate_coordinates(const msk_model *m, const msk_muscle *mu,
+static int candidate_coordinates(const msk_model *m, const msk_path *mu,
                                  const unsigned char *on_path, unsigned char *cand)
 {
     memset(cand, 0, (size_t)m->ncoord);
@@ -264,12 +277,63 @@ static int append_ints(int **array, int *count, const int *values, int n)
     return MSK_OK;
 }
 
-/* Per muscle during topology: its candidate coordinates (tree path) and
- * the largest |moment arm| seen about each. */
+/* The two lists of paths in a model: each has its own coordinate and body
+ * lists, which its msk_path's coord_adr and body_adr index. */
+typedef enum path_kind { MUSCLES, PATH_FORCES } path_kind;
+#define NKIND 2
+
+static const char *const KIND_NAME[NKIND] = {"muscle", "path force"};
+
+static int path_count(const msk_model *m, path_kind kind)
+{
+    return kind == MUSCLES ? m->nmuscle : m->npath_force;
+}
+
+static msk_path *path_at(const msk_model *m, path_kind kind, int i)
+{
+    return kind == MUSCLES ? &m->muscles[i].path : &m->path_forces[i].path;
+}
+
+static int path_name(const msk_model *m, path_kind kind, int i)
+{
+    return kind == MUSCLES ? m->muscles[i].name : m->path_forces[i].name;
+}
+
+static int find_path(const msk_model *m, path_kind kind, const char *name)
+{
+    return kind == MUSCLES ? msk_model_muscle(m, name) : msk_model_path_force(m, name);
+}
+
+/* The coordinate and body lists of one kind, to fill or replace. */
+typedef struct path_lists {
+    int *ncoord, **coords;
+    int *nbody, **bodies;
+} path_lists;
+
+static path_lists lists_of(msk_model *m, path_kind kind)
+{
+    if (kind == MUSCLES)
+        return (path_lists){&m->nmuscle_coord, &m->muscle_coords, &m->nmuscle_body, &m->muscle_bodies};
+    return (path_lists){&m->npath_force_coord, &m->path_force_coords, &m->npath_force_body,
+                        &m->path_force_bodies};
+}
+
+static void lists_clear(path_lists l)
+{
+    free(*l.coords);
+    free(*l.bodies);
+    *l.coords = *l.bodies = NULL;
+    *l.ncoord = *l.nbody = 0;
+}
+
+/* Per path of one kind during topology: its candidate coordinates (tree
+ * path) and the largest |moment arm| seen about each. */
 typedef struct topo_work {
-    int *cand_adr, *ncand, *cand;  /* nmuscle, nmuscle, sum of ncand */
+    path_kind kind;
+    int npath;
+    int *cand_adr, *ncand, *cand;  /* npath, npath, sum of ncand     */
     double *max_arm;               /* like cand                      */
-    unsigned char *on_path;        /* nmuscle x nbody                */
+    unsigned char *on_path;        /* npath x nbody                  */
 } topo_work;
 
 static void topo_work_free(topo_work *w)
@@ -283,27 +347,27 @@ static void topo_work_free(topo_work *w)
 
 static int topo_candidates(const msk_model *m, topo_work *w)
 {
-    size_t nm = (size_t)m->nmuscle + 1;
-    w->cand_adr = malloc(sizeof *w->cand_adr * nm);
-    w->ncand = malloc(sizeof *w->ncand * nm);
-    w->on_path = calloc(nm * (size_t)m->nbody, 1);
+    size_t np = (size_t)w->npath + 1;
+    w->cand_adr = malloc(sizeof *w->cand_adr * np);
+    w->ncand = malloc(sizeof *w->ncand * np);
+    w->on_path = calloc(np * (size_t)m->nbody, 1);
     unsigned char *flags = malloc((size_t)m->ncoord + 1);
     if (!w->cand_adr || !w->ncand || !w->on_path || !flags) {
         free(flags);
         return MSK_FAIL;
     }
     int total = 0;
-    for (int i = 0; i < m->nmuscle; i++) {
+    for (int i = 0; i < w->npath; i++) {
         unsigned char *on_path = w->on_path + (size_t)i * m->nbody;
-        mark_tree_path(m, &m->muscles[i], on_path);
+        mark_tree_path(m, path_at(m, w->kind, i), on_path);
         w->cand_adr[i] = total;
-        w->ncand[i] = candidate_coordinates(m, &m->muscles[i], on_path, flags);
+        w->ncand[i] = candidate_coordinates(m, path_at(m, w->kind, i), on_path, flags);
         total += w->ncand[i];
     }
     w->cand = malloc(sizeof *w->cand * ((size_t)total + 1));
     w->max_arm = calloc((size_t)total + 1, sizeof *w->max_arm);
-    for (int i = 0; i < m->nmuscle && w->cand && w->max_arm; i++) {
-        candidate_coordinates(m, &m->muscles[i], w->on_path + (size_t)i * m->nbody, flags);
+    for (int i = 0; i < w->npath && w->cand && w->max_arm; i++) {
+        candidate_coordinates(m, path_at(m, w->kind, i), w->on_path + (size_t)i * m->nbody, flags);
         int n = 0;
         for (int k = 0; k < m->ncoord; k++)
             if (flags[k]) w->cand[w->cand_adr[i] + n++] = k;
@@ -324,51 +388,63 @@ static void topo_pose(const msk_model *m, const double *lo, const double *hi, in
         if (lo[k] < hi[k]) q[k] = lo[k] + (hi[k] - lo[k]) * u[k];
 }
 
-/* The kept coordinates and the bodies of muscle i into the model's lists. */
+/* Moment arms of every path of w at the pose of d (after msk_kinematics)
+ * into the largest |moment arm| seen. */
+static void topo_measure(const msk_model *m, msk_data *d, topo_work *w, double *arms)
+{
+    for (int i = 0; i < w->npath; i++) {
+        double *max = w->max_arm + w->cand_adr[i];
+        path_length(m, d, path_at(m, w->kind, i), w->ncand[i], w->cand + w->cand_adr[i], arms);
+        for (int c = 0; c < w->ncand[i]; c++)
+            if (fabs(arms[c]) > max[c]) max[c] = fabs(arms[c]);
+    }
+}
+
+/* The kept coordinates and the bodies of path i into its kind's lists. */
 static int topo_commit(msk_model *m, const topo_work *w, int i, int *list)
 {
-    msk_muscle *mu = &m->muscles[i];
+    msk_path *path = path_at(m, w->kind, i);
+    path_lists l = lists_of(m, w->kind);
     int kept = 0;
     for (int c = 0; c < w->ncand[i]; c++)
         if (w->max_arm[w->cand_adr[i] + c] > MOMENT_ARM_THRESHOLD) list[kept++] = w->cand[w->cand_adr[i] + c];
-    mu->coord_adr = m->nmuscle_coord;
-    mu->ncoord = kept;
-    if (append_ints(&m->muscle_coords, &m->nmuscle_coord, list, kept)) return MSK_FAIL;
+    path->coord_adr = *l.ncoord;
+    path->ncoord = kept;
+    if (append_ints(l.coords, l.ncoord, list, kept)) return MSK_FAIL;
     const unsigned char *on_path = w->on_path + (size_t)i * m->nbody;
     int nb = 0;
     for (int b = 0; b < m->nbody; b++)
         if (on_path[b]) list[nb++] = b;
-    mu->body_adr = m->nmuscle_body;
-    mu->nbody = nb;
-    return append_ints(&m->muscle_bodies, &m->nmuscle_body, list, nb);
+    path->body_adr = *l.nbody;
+    path->nbody = nb;
+    return append_ints(l.bodies, l.nbody, list, nb);
 }
 
 int msk_path_topology_rule(msk_model *m, msk_topology_rule rule, const double *lo, const double *hi,
                            msk_error *err)
 {
-    free(m->muscle_coords);
-    free(m->muscle_bodies);
-    m->muscle_coords = m->muscle_bodies = NULL;
-    m->nmuscle_coord = m->nmuscle_body = 0;
     size_t wide = (size_t)(m->ncoord > m->nbody ? m->ncoord : m->nbody) + 1;
-    topo_work w = {0};
+    topo_work w[NKIND] = {{0}};
     msk_data *d = msk_data_create(m);
     int *list = malloc(sizeof *list * wide);
     double *arms = malloc(sizeof *arms * wide), *u = malloc(sizeof *u * wide);
-    int status = d && list && arms && u ? topo_candidates(m, &w) : MSK_FAIL;
+    int status = d && list && arms && u ? MSK_OK : MSK_FAIL;
+    for (int kind = 0; kind < NKIND; kind++) {
+        lists_clear(lists_of(m, kind));
+        w[kind].kind = kind;
+        w[kind].npath = path_count(m, kind);
+        if (status == MSK_OK) status = topo_candidates(m, &w[kind]);
+    }
     int npose = rule == MSK_TOPOLOGY_DEFAULT_POSE || !lo ? 1 : 1 + TOPOLOGY_POSES;
     for (int p = 0; p < npose && status == MSK_OK; p++) {
         topo_pose(m, lo, hi, p, d->q, u);
         msk_kinematics(m, d);
-        for (int i = 0; i < m->nmuscle; i++) {
-            double *max = w.max_arm + w.cand_adr[i];
-            msk_path_length(m, d, i, w.ncand[i], w.cand + w.cand_adr[i], arms);
-            for (int c = 0; c < w.ncand[i]; c++)
-                if (fabs(arms[c]) > max[c]) max[c] = fabs(arms[c]);
-        }
+        for (int kind = 0; kind < NKIND; kind++) topo_measure(m, d, &w[kind], arms);
     }
-    for (int i = 0; i < m->nmuscle && status == MSK_OK; i++) status = topo_commit(m, &w, i, list);
-    topo_work_free(&w);
+    for (int kind = 0; kind < NKIND; kind++) {
+        for (int i = 0; i < w[kind].npath && status == MSK_OK; i++) status = topo_commit(m, &w[kind], i, list);
+        topo_work_free(&w[kind]);
+    }
     msk_data_destroy(d);
     free(list);
     free(arms);
@@ -404,44 +480,56 @@ static int map_by_name(const msk_model *from, const int *src, int n, msk_model *
 static int coord_name(const msk_model *m, int k) { return m->coords[k].name; }
 static int body_name(const msk_model *m, int b) { return m->bodies[b].name; }
 
-int msk_path_topology_copy(msk_model *m, const msk_model *generic, msk_error *err)
+/* Replaces the topology of m's paths of one kind by that of generic's. The
+ * generic model is only read: its lists are taken from a shallow copy, whose
+ * fields lists_of may point at. */
+static int topology_copy_kind(msk_model *m, const msk_model *generic, path_kind kind, msk_error *err)
 {
-    int *coords = malloc(sizeof *coords * (size_t)(generic->nmuscle_coord + 1));
-    int *bodies = malloc(sizeof *bodies * (size_t)(generic->nmuscle_body + 1));
-    int *owner = malloc(sizeof *owner * (size_t)(generic->nmuscle + 1));
+    msk_model view = *generic;
+    path_lists g = lists_of(&view, kind), own = lists_of(m, kind);
+    int npath = path_count(generic, kind);
+    const char *what = KIND_NAME[kind];
+    int *coords = malloc(sizeof *coords * (size_t)(*g.ncoord + 1));
+    int *bodies = malloc(sizeof *bodies * (size_t)(*g.nbody + 1));
+    int *owner = malloc(sizeof *owner * (size_t)(npath + 1));
     if (!coords || !bodies || !owner) {
         free(coords); free(bodies); free(owner);
         return msk_error_set(err, "out of memory");
     }
-    int status = map_by_name(generic, generic->muscle_coords, generic->nmuscle_coord, m, coords,
-                             msk_model_coordinate, coord_name, "coordinate", err);
+    int status = map_by_name(generic, *g.coords, *g.ncoord, m, coords, msk_model_coordinate, coord_name,
+                             "coordinate", err);
     if (!status)
-        status = map_by_name(generic, generic->muscle_bodies, generic->nmuscle_body, m, bodies,
-                             msk_model_body, body_name, "body", err);
-    for (int i = 0; i < generic->nmuscle && !status; i++) {
-        owner[i] = msk_model_muscle(m, MSK_NAME(generic, generic->muscles[i].name));
+        status = map_by_name(generic, *g.bodies, *g.nbody, m, bodies, msk_model_body, body_name, "body", err);
+    for (int i = 0; i < npath && !status; i++) {
+        const char *name = MSK_NAME(generic, path_name(generic, kind, i));
+        owner[i] = find_path(m, kind, name);
         if (owner[i] < 0)
-            status = msk_error_set(err, "muscle '%s' of the generic model is not in the model",
-                                   MSK_NAME(generic, generic->muscles[i].name));
+            status = msk_error_set(err, "%s '%s' of the generic model is not in the model", what, name);
     }
-    if (!status && generic->nmuscle != m->nmuscle)
-        status = msk_error_set(err, "the model has %d muscles, the generic model %d", m->nmuscle,
-                               generic->nmuscle);
+    if (!status && npath != path_count(m, kind))
+        status = msk_error_set(err, "the model has %d %ss, the generic model %d", path_count(m, kind), what,
+                               npath);
     if (status) { free(coords); free(bodies); free(owner); return MSK_FAIL; }
-    for (int i = 0; i < generic->nmuscle; i++) {
-        const msk_muscle *g = &generic->muscles[i];
-        msk_muscle *mu = &m->muscles[owner[i]];
-        mu->coord_adr = g->coord_adr;
-        mu->ncoord = g->ncoord;
-        mu->body_adr = g->body_adr;
-        mu->nbody = g->nbody;
+    for (int i = 0; i < npath; i++) {
+        const msk_path *gp = path_at(generic, kind, i);
+        msk_path *p = path_at(m, kind, owner[i]);
+        p->coord_adr = gp->coord_adr;
+        p->ncoord = gp->ncoord;
+        p->body_adr = gp->body_adr;
+        p->nbody = gp->nbody;
     }
-    free(m->muscle_coords);
-    free(m->muscle_bodies);
-    m->muscle_coords = coords;
-    m->muscle_bodies = bodies;
-    m->nmuscle_coord = generic->nmuscle_coord;
-    m->nmuscle_body = generic->nmuscle_body;
+    lists_clear(own);
+    *own.coords = coords;
+    *own.bodies = bodies;
+    *own.ncoord = *g.ncoord;
+    *own.nbody = *g.nbody;
     free(owner);
+    return MSK_OK;
+}
+
+int msk_path_topology_copy(msk_model *m, const msk_model *generic, msk_error *err)
+{
+    for (int kind = 0; kind < NKIND; kind++)
+        if (topology_copy_kind(m, generic, kind, err)) return MSK_FAIL;
     return MSK_OK;
 }

@@ -132,18 +132,49 @@ typedef enum msk_muscle_type {
     MSK_MUSCLE_DEGROOTE2016
 } msk_muscle_type;
 
+/* The geometry of a force with a GeometryPath, muscle or path force. */
+typedef struct msk_path {
+    int point_adr, npoint;    /* points[point_adr ..], path order            */
+    /* Its coordinates (spec 3b): coordinates of the joints on the tree path
+       between its points' bodies whose |r| exceeds 1e-4 m (path.h); model
+       order. Index into muscle_coords (muscles) or path_force_coords. */
+    int coord_adr, ncoord;
+    /* Its bodies (spec 3b): every body on that tree path; model order. Index
+       into muscle_bodies or path_force_bodies. */
+    int body_adr, nbody;
+} msk_path;
+
 typedef struct msk_muscle {
     int name;
     msk_muscle_type type;
     double f_iso, l_opt, l_ts, pennation, v_max;
-    int point_adr, npoint;    /* points[point_adr ..], path order            */
-    /* The muscle's coordinates (spec 3b): coordinates of the joints on the
-       tree path between its points' bodies with |r| > 1e-4 m at the default
-       pose of the model as read; model order. Index into muscle_coords. */
-    int coord_adr, ncoord;
-    /* Its bodies (spec 3b): every body on that tree path; model order. */
-    int body_adr, nbody;
+    /* The path as one msk_path (mu->path, for the code shared with path
+       forces) and as the muscle's own fields (mu->point_adr, as every stage
+       reads them): the same ints, by the union's common initial sequence. */
+    union {
+        msk_path path;
+        struct { int point_adr, npoint, coord_adr, ncoord, body_adr, nbody; };
+    };
 } msk_muscle;
+
+/* Forces with a GeometryPath that are not muscles the stages model: only
+ * their geometry (length, moment arms) is computed; the muscle stages never
+ * see them. */
+typedef enum msk_path_force_type {
+    MSK_PATH_ACTUATOR = 0,   /* PathActuator: force = control * optimal_force */
+    MSK_PATH_SPRING,         /* PathSpring: stiffness * (l - resting_length)  */
+    MSK_PATH_OTHER           /* any other class (other muscle models, ...):
+                                its class name only                         */
+} msk_path_force_type;
+
+typedef struct msk_path_force {
+    int name;
+    int class_name;           /* the element's name in the file (names pool) */
+    msk_path_force_type type;
+    double optimal_force;     /* PathActuator (OpenSim's default 1)          */
+    double resting_length, stiffness, dissipation; /* PathSpring; NaN unset  */
+    msk_path path;
+} msk_path_force;
 
 /* ---- contact (kept for the dynamics stages) ---------------------------- */
 typedef struct msk_contact_geometry {
@@ -196,6 +227,12 @@ typedef struct msk_model {
     int *muscle_coords;
     int nmuscle_body;
     int *muscle_bodies;
+    int npath_force;       /* not muscles: no muscle stage iterates these  */
+    msk_path_force *path_forces;
+    int npath_force_coord;
+    int *path_force_coords;
+    int npath_force_body;
+    int *path_force_bodies;
     /* body_coord[b * ncoord + k] != 0 when coordinate k moves body b
        relative to ground (its joint is on b's path to ground). */
     unsigned char *body_coord;
@@ -220,6 +257,7 @@ int msk_model_body(const msk_model *m, const char *name);
 int msk_model_coordinate(const msk_model *m, const char *name);
 int msk_model_muscle(const msk_model *m, const char *name);
 int msk_model_joint(const msk_model *m, const char *name);
+int msk_model_path_force(const msk_model *m, const char *name);
 
 /* The coupler whose dependent coordinate is k, or -1 (k is free). */
 int msk_model_coupler_of(const msk_model *m, int k);

@@ -10,9 +10,12 @@
  * enforced are ignored), Thelen2003Muscle / Millard2012EquilibriumMuscle /
  * DeGrooteFregly2016Muscle with GeometryPath of PathPoint /
  * ConditionalPathPoint / MovingPathPoint, ContactSphere, ContactHalfSpace,
- * SmoothSphereHalfSpaceForce, Marker. Anything else that would change the
- * geometry (wrap objects, other constraints, other joints, functions or path
- * points, other path actuators) is refused with "file:line: message". */
+ * SmoothSphereHalfSpaceForce, Marker. Any other force with a GeometryPath
+ * (PathActuator, PathSpring, other muscle classes) becomes a path force
+ * (model.h: geometry only); a PathActuator or PathSpring without one is
+ * refused. Anything else that would change the geometry (wrap objects, other
+ * constraints, other joints, functions or path points) is refused with
+ * "file:line: message". */
 #ifndef MSK_OSIM_H
 #define MSK_OSIM_H
 

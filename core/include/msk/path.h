@@ -1,4 +1,5 @@
-/* msk/path.h - muscle-tendon length, analytic moment arms, lengthening velocity.
+/* msk/path.h - muscle-tendon length, analytic moment arms, lengthening velocity;
+ * the same geometry for path forces (PathActuator, PathSpring, ...: model.h).
  *
  * Length is the sum of distances between consecutive active path points.
  * Moment arms r_k = -dl/dq_k by the chain rule through the joint transforms,
@@ -27,6 +28,11 @@ extern "C" {
 double msk_path_length(const msk_model *m, msk_data *d, int muscle,
                        int ncoord, const int *coords, double *moment_arms);
 
+/* The same for path force `path_force` (m->path_forces); the same code as
+ * msk_path_length, so a path force on a muscle's points has its geometry. */
+double msk_path_force_length(const msk_model *m, msk_data *d, int path_force,
+                             int ncoord, const int *coords, double *moment_arms);
+
 /* d->length and d->moment_arm for every muscle (after msk_kinematics). */
 void msk_path_all(const msk_model *m, msk_data *d);
 
@@ -36,7 +42,8 @@ void msk_geometry(const msk_model *m, msk_data *d);
 /* v_mt = -R^T qdot for one muscle, from d->moment_arm and d->qdot. */
 double msk_path_velocity(const msk_model *m, const msk_data *d, int muscle);
 
-/* Spec 3b topology of every muscle: its bodies (the tree path joining its
+/* Spec 3b topology of every muscle and every path force (each kind into its
+ * own lists, by the same rule): its bodies (the tree path joining its
  * points) and its coordinates: those of the tree path (and of its moving and
  * conditional points; a coupler's dependent coordinate replaced by its
  * independent one; locked coordinates left out) whose moment arm exceeds
@@ -55,8 +62,8 @@ int msk_path_topology_rule(msk_model *m, msk_topology_rule rule, const double *l
  * a model is read; scaled copies keep it. */
 int msk_path_topology(msk_model *m, msk_error *err);
 
-/* Replaces m's muscle topology by that of `generic` (matched by muscle,
- * coordinate and body names). Spec 3b defines the topology on the generic
+/* Replaces m's muscle and path force topology by that of `generic` (matched
+ * by muscle, path force, coordinate and body names). Spec 3b defines the topology on the generic
  * model, so a model read from a scaled file, whose moment arms at the default
  * pose differ, adopts the generic model's lists this way. */
 int msk_path_topology_copy(msk_model *m, const msk_model *generic, msk_error *err);

@@ -27,24 +27,6 @@ static const char *joint_name(const msk_model *m, int j)
     return j >= 0 && j < m->njoint ? MSK_NAME(m, m->joints[j].name) : "-";
 }
 
-/* A coordinate is rotational when it drives one of its joint's rotation axes
- * (1-3), translational when it drives only translation axes: the knee angle
- * also drives the knee's translations through splines, and is still an angle.
- * The unit column tells how to read its range. */
-static const char *coordinate_unit(const msk_model *m, int k)
-{
-    int j = m->coords[k].joint;
-    if (j < 0 || j >= m->njoint)
-        return "-";
-    for (int a = 0; a < 3; a++)
-        if (m->joints[j].axes[a].coord == k)
-            return "rad";
-    for (int a = 3; a < 6; a++)
-        if (m->joints[j].axes[a].coord == k)
-            return "m";
-    return "-";
-}
-
 /* Comma-separated names from an index list. */
 static void print_list(FILE *out, const msk_model *m, const int *idx, int n,
                        int is_body)
@@ -79,7 +61,7 @@ static void print_coordinates(FILE *out, const msk_model *m)
         const msk_coordinate *c = &m->coords[k];
         fprintf(out, "%s\t%s\t%s\t%.10g\t%.10g\t%.10g\t%s\t%s\n",
                 MSK_NAME(m, c->name), joint_name(m, c->joint),
-                coordinate_unit(m, k), c->range[0], c->range[1],
+                msk_coordinate_unit(m, k), c->range[0], c->range[1],
                 c->default_value, c->clamped ? "yes" : "no",
                 c->locked ? "yes" : "no");
     }

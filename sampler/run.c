@@ -115,15 +115,6 @@ static void free_strings(char **s, int n)
 }
 
 /* ---- set-up --------------------------------------------------------------- */
-/* "rad" for a coordinate that turns its joint, "m" for a pure translation. */
-static const char *coordinate_unit(const msk_model *m, int coord)
-{
-    const msk_joint *jt = &m->joints[m->coords[coord].joint];
-    for (int i = 0; i < 3; i++)
-        if (jt->axes[i].coord == coord) return "rad";
-    return "m";
-}
-
 static int job_names(const msk_model *m, muscle_job *j)
 {
     j->names = calloc((size_t)(j->nin + j->nout), sizeof *j->names);
@@ -142,7 +133,7 @@ static int job_names(const msk_model *m, muscle_job *j)
     for (int k = 0; k < j->ncoord; k++, c++) {
         int coord = j->coords[k];
         j->names[c] = strdup(MSK_NAME(m, m->coords[coord].name));
-        j->units[c] = strdup(coordinate_unit(m, coord));
+        j->units[c] = strdup(msk_coordinate_unit(m, coord));
     }
     j->names[c++] = format_string("%s%s", mname, ".length");
     for (int k = 0; k < j->ncoord; k++, c++)

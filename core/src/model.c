@@ -86,6 +86,17 @@ void msk_model_destroy(msk_model *m)
 
 int msk_model_body(const msk_model *m, const char *name) { FIND_BY_NAME(bodies, nbody); }
 int msk_model_coordinate(const msk_model *m, const char *name) { FIND_BY_NAME(coords, ncoord); }
+
+const char *msk_coordinate_unit(const msk_model *m, int k)
+{
+    int j = m->coords[k].joint;
+    if (j < 0 || j >= m->njoint) return "-";
+    for (int a = 0; a < 3; a++)
+        if (m->joints[j].axes[a].coord == k) return "rad";
+    for (int a = 3; a < 6; a++)
+        if (m->joints[j].axes[a].coord == k) return "m";
+    return "-";
+}
 int msk_model_muscle(const msk_model *m, const char *name) { FIND_BY_NAME(muscles, nmuscle); }
 int msk_model_joint(const msk_model *m, const char *name) { FIND_BY_NAME(joints, njoint); }
 int msk_model_path_force(const msk_model *m, const char *name) { FIND_BY_NAME(path_forces, npath_force); }

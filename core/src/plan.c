@@ -228,7 +228,8 @@ static int write_text(msk_plan *p, const msk_model *m, msk_error *err)
     }
     for (int k = 0; k < m->ncoord; k++)
         if (p->has_range[k])
-            fprintf(f, "range %s %.17g %.17g rad\n", MSK_NAME(m, m->coords[k].name), p->range_lo[k], p->range_hi[k]);
+            fprintf(f, "range %s %.17g %.17g %s\n", MSK_NAME(m, m->coords[k].name), p->range_lo[k], p->range_hi[k],
+                    strcmp(msk_coordinate_unit(m, k), "m") == 0 ? "m" : "rad");
     for (int k = 0; k < 3; k++) fprintf(f, "samples %d %ld\n", k + 1, p->samples[k]);
     if (p->topology_rule == MSK_TOPOLOGY_DEFAULT_POSE) fputs("coordinate_rule default-pose\n", f);
     fclose(f);

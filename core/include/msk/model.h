@@ -255,6 +255,12 @@ void msk_model_destroy(msk_model *m);
 /* Index by name, or -1. */
 int msk_model_body(const msk_model *m, const char *name);
 int msk_model_coordinate(const msk_model *m, const char *name);
+
+/* "rad" for a coordinate that drives one of its joint's rotation axes (the
+ * knee angle also drives the knee's translations through splines and is
+ * still an angle), "m" for one that drives only translation axes, "-" for
+ * one that drives no axis of its joint. */
+const char *msk_coordinate_unit(const msk_model *m, int k);
 int msk_model_muscle(const msk_model *m, const char *name);
 int msk_model_joint(const msk_model *m, const char *name);
 int msk_model_path_force(const msk_model *m, const char *name);

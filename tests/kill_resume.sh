@@ -28,11 +28,11 @@ killed_at() {
 fractions="0.05 0.2 0.4 0.6 0.75 0.9 0.97"
 times() { awk -v a="$1" -v b="$2" 'BEGIN { print a * b }'; }
 
-# ---- sampler: 40 models in chunks of 5, all 92 muscles ----------------------
+# ---- sampler: 80 models in chunks of 5, all 92 muscles ----------------------
 printf 'samples 1 2000\nsamples 2 4000\nsamples 3 6000\n' >"$tmp/plan.txt"
 export MSK_SAMPLER_CHUNK_MODELS=5
 # Arrays, not functions: killed_at must kill the program itself.
-srun=("$sampler" run --model "$model" --plan "$tmp/plan.txt" --models 40 --threads 2)
+srun=("$sampler" run --model "$model" --plan "$tmp/plan.txt" --models 80 --threads 2)
 start=$(date +%s.%N)
 "${srun[@]}" --out "$tmp/ref.h5" 2>/dev/null || fail "uninterrupted sampler run"
 took=$(awk -v a="$(date +%s.%N)" -v b="$start" 'BEGIN { print a - b }')
@@ -53,11 +53,11 @@ done
 passes=$((passes + 1))
 echo "sampler: uninterrupted $took s; $killed runs killed at fractions $fractions, each resumed to the same bytes"
 
-# ---- trainer: two muscles, 800 epochs ----------------------------------------
+# ---- trainer: two muscles, 3000 epochs (about a second) ----------------------------------------
 printf 'samples 1 3000\nsamples 2 3000\n' >"$tmp/plan2.txt"
 "$sampler" run --model "$model" --plan "$tmp/plan2.txt" --models 20 --muscles vas_med_l,soleus_l \
     --out "$tmp/d.h5" 2>/dev/null || fail "sampler run for the trainer"
-trun=("$trainer" run --data "$tmp/d.h5" --epochs 800 --threads 2)
+trun=("$trainer" run --data "$tmp/d.h5" --epochs 3000 --threads 2)
 start=$(date +%s.%N)
 "${trun[@]}" --out "$tmp/w_ref" 2>/dev/null || fail "uninterrupted trainer run"
 took=$(awk -v a="$(date +%s.%N)" -v b="$start" 'BEGIN { print a - b }')

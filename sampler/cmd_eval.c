@@ -39,6 +39,7 @@ typedef struct eval_state {
     double *cached;       /* nbody x 3 the cached scaled model was made with */
     msk_model *scaled;    /* cache: consecutive rows often share factors */
     msk_data *data;
+    int derivative;       /* moment arms as -dl/dq, not as OpenSim reports them */
 } eval_state;
 
 static void eval_free(eval_state *s)
@@ -270,6 +271,11 @@ static int print_row(eval_state *s, const msk_model *scaled, int r, FILE *out,
         } else {
             length = d->length[p.index];
             arms = d->moment_arm + path->coord_adr;
+            if (!s->derivative) { /* OpenSim's convention: differs for Ball and Free rotations only */
+                memcpy(s->arms, arms, sizeof *s->arms * (size_t)path->ncoord);
+                msk_path_opensim_moment_arms(scaled, d, p.index, path->ncoord, coords_of(m, p), s->arms);
+                arms = s->arms;
+            }
         }
         /* A NaN here would be a bug upstream; refuse to print it as data. */
         int finite = isfinite(length);
@@ -320,10 +326,11 @@ static int setup(eval_state *s, const char *model_path, const char *generic_path
 }
 
 int sampler_eval(const char *model_path, const char *generic_path, const char *plan_path,
-                 const char *input_path, const char *muscles, FILE *out,
+                 const char *input_path, const char *muscles, int derivative, FILE *out,
                  msk_error *err)
 {
     eval_state s = {0};
+    s.derivative = derivative;
     int status = setup(&s, model_path, generic_path, plan_path, input_path, muscles, err);
     if (status == MSK_OK)
         print_header(&s, out);

@@ -3,6 +3,7 @@
  *   sampler info  --model M.osim [--generic G.osim] [--plan PLAN]
  *   sampler scale --model M.osim --scales S.tsv [--mass KG] --out scaled.osim
  *   sampler eval  --model M.osim --input IN.tsv [--muscles a,b,...] [--generic G.osim] [--plan PLAN]
+ *                 [--moment-arms opensim|derivative]
  *
  * --generic: take each muscle's coordinates and bodies from the generic model
  * (spec 3b) when M is a scaled model; --plan: by that plan's coordinate rule
@@ -27,7 +28,7 @@
 
 enum {
     OPT_MODEL, OPT_SCALES, OPT_MASS, OPT_OUT, OPT_INPUT, OPT_MUSCLES, OPT_GENERIC,
-    OPT_MODELS, OPT_SEED, OPT_THREADS, OPT_PLAN, OPT_DATA, OPT_MUSCLE,
+    OPT_MODELS, OPT_SEED, OPT_THREADS, OPT_PLAN, OPT_DATA, OPT_MUSCLE, OPT_MOMENT_ARMS,
     OPT_RESUME, OPT_FORCE, /* flags: no value */
     NOPT
 };
@@ -36,7 +37,7 @@ enum {
 
 static const char *const option_names[NOPT] = {
     "--model", "--scales", "--mass", "--out", "--input", "--muscles", "--generic",
-    "--models", "--seed", "--threads", "--plan", "--data", "--muscle",
+    "--models", "--seed", "--threads", "--plan", "--data", "--muscle", "--moment-arms",
     "--resume", "--force",
 };
 
@@ -62,8 +63,13 @@ static int run_scale(const char *const *opt, msk_error *err)
 
 static int run_eval(const char *const *opt, msk_error *err)
 {
-    return sampler_eval(opt[OPT_MODEL], opt[OPT_GENERIC], opt[OPT_PLAN], opt[OPT_INPUT],
-                        opt[OPT_MUSCLES], stdout, err) ? EXIT_ERROR : 0;
+    const char *kind = opt[OPT_MOMENT_ARMS] ? opt[OPT_MOMENT_ARMS] : "opensim";
+    if (strcmp(kind, "opensim") != 0 && strcmp(kind, "derivative") != 0) {
+        fprintf(stderr, "sampler eval: --moment-arms: '%s' is not 'opensim' or 'derivative'\n", kind);
+        return EXIT_USAGE;
+    }
+    return sampler_eval(opt[OPT_MODEL], opt[OPT_GENERIC], opt[OPT_PLAN], opt[OPT_INPUT], opt[OPT_MUSCLES],
+                        strcmp(kind, "derivative") == 0, stdout, err) ? EXIT_ERROR : 0;
 }
 
 /* A whole number in [lo, hi] from an option value. */
@@ -103,8 +109,9 @@ static const msk_cli_command commands[] = {
     {"scale", "--model M.osim --scales S.tsv [--mass KG] --out scaled.osim",
      BIT(OPT_MODEL) | BIT(OPT_SCALES) | BIT(OPT_MASS) | BIT(OPT_OUT),
      BIT(OPT_MODEL) | BIT(OPT_SCALES) | BIT(OPT_OUT), run_scale},
-    {"eval", "--model M.osim --input IN.tsv [--muscles a,b,...] [--generic G.osim] [--plan PLAN]",
-     BIT(OPT_MODEL) | BIT(OPT_INPUT) | BIT(OPT_MUSCLES) | BIT(OPT_GENERIC) | BIT(OPT_PLAN),
+    {"eval", "--model M.osim --input IN.tsv [--muscles a,b,...] [--generic G.osim] [--plan PLAN] "
+             "[--moment-arms opensim|derivative]",
+     BIT(OPT_MODEL) | BIT(OPT_INPUT) | BIT(OPT_MUSCLES) | BIT(OPT_GENERIC) | BIT(OPT_PLAN) | BIT(OPT_MOMENT_ARMS),
      BIT(OPT_MODEL) | BIT(OPT_INPUT), run_eval},
     {"run",
      "--model M.osim --out data/NAME.h5 [--models N] [--seed S] [--threads N] [--muscles a,b,...] "

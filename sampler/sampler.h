@@ -27,9 +27,11 @@ int sampler_scale(const char *model_path, const char *scales_path,
 
 /* Lengths and moment arms for every row of input_path (coordinates and
  * scale.<body>.x|y|z columns). muscles: comma-separated names, or NULL for
- * all muscles in model order. */
+ * all muscles in model order. Moment arms as OpenSim's computeMomentArm
+ * reports them (msk_path_opensim_moment_arms), or with derivative -dl/dq,
+ * the datasets' (they differ for BallJoint and FreeJoint rotations only). */
 int sampler_eval(const char *model_path, const char *generic_path, const char *plan_path,
-                 const char *input_path, const char *muscles, FILE *out,
+                 const char *input_path, const char *muscles, int derivative, FILE *out,
                  msk_error *err);
 
 #endif

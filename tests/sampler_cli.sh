@@ -252,4 +252,14 @@ expect 1 "unknown muscle 'tendon_spring'" "$sampler" run --model "$tmp/path_forc
 # --help ends with a newline (it must not run into the prompt)
 [[ $("$sampler" --help | tail -c 1 | od -An -c | tr -d ' ') == '\n' ]] || fail "--help does not end with a newline"
 
+# --moment-arms: OpenSim's convention (default) and -dl/dq agree on a model of
+# CustomJoints; they differ only for Ball/Free rotations (test_joint_types)
+printf 'knee_angle_l\thip_rotation_l\tscale.femur_l.x\n-1\t0.3\t1.1\n' >"$tmp/ma.tsv"
+expect 0 "" "$sampler" eval --model "$model" --input "$tmp/ma.tsv" --muscles add_mag2_l,vas_med_l
+cp "$tmp/out" "$tmp/ma_opensim.tsv"
+expect 0 "" "$sampler" eval --model "$model" --input "$tmp/ma.tsv" --muscles add_mag2_l,vas_med_l --moment-arms derivative
+cmp -s "$tmp/out" "$tmp/ma_opensim.tsv" || fail "--moment-arms derivative differs on Hamner_modified"
+expect 2 "--moment-arms: 'torque' is not 'opensim' or 'derivative'" "$sampler" eval --model "$model" \
+    --input "$tmp/ma.tsv" --moment-arms torque
+
 summary

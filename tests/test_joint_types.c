@@ -256,6 +256,64 @@ static errors check_case(const joint_case *jc)
     return e;
 }
 
+/* ---- OpenSim's moment arms of Ball and Free rotations ---------------------- */
+/* The X-Y-Z angles of R = Rx(a) Ry(b) Rz(c), |b| < pi/2. */
+static void angles_of(const double R[9], double q[3])
+{
+    q[1] = asin(R[2]);
+    q[0] = atan2(-R[5], R[8]);
+    q[2] = atan2(-R[1], R[0]);
+}
+
+/* l_mt with the wrist's rotation turned by eps about F's axis i (M's angular
+   velocity e_i in F: OpenSim's speed of coordinate i there). */
+static double length_turned(const msk_model *m, msk_data *d, int adr, int i, double eps)
+{
+    double q0[3] = {d->q[adr], d->q[adr + 1], d->q[adr + 2]}, R[9], E[9], Rn[9], q[3], dummy;
+    body_xyz(q0, R);
+    double zero[3] = {0, 0, 0};
+    zero[i] = eps;
+    body_xyz(zero, E); /* one elementary rotation about F's axis i */
+    mat_mul(E, R, Rn);
+    angles_of(Rn, q);
+    for (int k = 0; k < 3; k++) d->q[adr + k] = q[k];
+    msk_kinematics(m, d);
+    double l = msk_path_length(m, d, 0, 0, NULL, &dummy);
+    for (int k = 0; k < 3; k++) d->q[adr + k] = q0[k];
+    msk_kinematics(m, d);
+    return l;
+}
+
+/* msk_path_opensim_moment_arms against central differences along rotations
+   about F's axes; away from the Euler singularity (|ry| < 1.2). */
+static double opensim_check(const joint_case *jc)
+{
+    msk_model *m = read_with(jc->joint);
+    int adr = m->joints[msk_model_joint(m, "wrist")].coord_adr;
+    msk_data *d = msk_data_create(m);
+    test_rng rng = {23};
+    double worst = 0, differs = 0;
+    int coords[3] = {adr, adr + 1, adr + 2};
+    for (int s = 0; s < 200; s++) {
+        random_pose(m, &rng, d, d);
+        if (fabs(d->q[adr + 1]) > 1.2) continue;
+        msk_kinematics(m, d);
+        double r_q[3], r_u[3];
+        msk_path_length(m, d, 0, 3, coords, r_q);
+        memcpy(r_u, r_q, sizeof r_u);
+        msk_path_opensim_moment_arms(m, d, 0, 3, coords, r_u);
+        for (int i = 0; i < 3; i++) {
+            double fd = -(length_turned(m, d, adr, i, STEP) - length_turned(m, d, adr, i, -STEP)) / (2 * STEP);
+            worst = fmax(worst, fabs(fd - r_u[i]));
+            differs = fmax(differs, fabs(r_u[i] - r_q[i]));
+        }
+    }
+    TEST_CHECK(differs > 1e-4, "%s: OpenSim's moment arms equal -dl/dq everywhere (%.3g)", jc->type, differs);
+    msk_data_destroy(d);
+    msk_model_destroy(m);
+    return worst;
+}
+
 int main(void)
 {
     for (size_t i = 0; i < sizeof CASES / sizeof CASES[0]; i++) {
@@ -266,6 +324,12 @@ int main(void)
         TEST_CHECK(e.pose <= 1e-12, "%s: hand pose differs from X_FM written out by %.3g", jc->type, e.pose);
         TEST_CHECK(e.custom <= 1e-12, "%s: differs from the equivalent CustomJoint by %.3g", jc->type, e.custom);
         TEST_CHECK(e.fd <= 1e-8, "%s: moment arms differ from central differences by %.3g", jc->type, e.fd);
+        if (jc->expected == MSK_JOINT_BALL || jc->expected == MSK_JOINT_FREE) {
+            double w = opensim_check(jc);
+            printf("%-12s OpenSim's moment arms (torque about F's axes) vs central differences of rotations about F's axes %.3g\n",
+                   jc->type, w);
+            TEST_CHECK(w <= 1e-8, "%s: OpenSim's moment arms differ from rotations about F's axes by %.3g", jc->type, w);
+        }
     }
     return test_finish("test_joint_types");
 }

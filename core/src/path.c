@@ -533,3 +533,51 @@ int msk_path_topology_copy(msk_model *m, const msk_model *generic, msk_error *er
         if (topology_copy_kind(m, generic, kind, err)) return MSK_FAIL;
     return MSK_OK;
 }
+
+/* ---- moment arms as OpenSim reports them --------------------------------- */
+/* B(q): omega_FM (in F) = B qdot for body-fixed X-Y-Z angles q, columns
+ * e_x, Rx(q0) e_y, Rx(q0) Ry(q1) e_z (row-major). */
+static void euler_rate_map(const double q[3], double B[9])
+{
+    double c0 = cos(q[0]), s0 = sin(q[0]), c1 = cos(q[1]), s1 = sin(q[1]);
+    const double cols[3][3] = {{1, 0, 0}, {0, c0, s0}, {s1, -s0 * c1, c0 * c1}};
+    for (int r = 0; r < 3; r++)
+        for (int c = 0; c < 3; c++) B[3 * r + c] = cols[c][r];
+}
+
+/* x = A^-T b for a 3x3 A (Cramer's rule: A is well conditioned away from
+   the Euler singularity cos q1 = 0, where OpenSim's value is infinite too). */
+static void solve_transposed(const double A[9], const double b[3], double x[3])
+{
+    double T[9];
+    for (int r = 0; r < 3; r++)
+        for (int c = 0; c < 3; c++) T[3 * r + c] = A[3 * c + r];
+    double det = T[0] * (T[4] * T[8] - T[5] * T[7]) - T[1] * (T[3] * T[8] - T[5] * T[6]) +
+                 T[2] * (T[3] * T[7] - T[4] * T[6]);
+    for (int k = 0; k < 3; k++) {
+        double M[9];
+        memcpy(M, T, sizeof M);
+        for (int r = 0; r < 3; r++) M[3 * r + k] = b[r];
+        x[k] = (M[0] * (M[4] * M[8] - M[5] * M[7]) - M[1] * (M[3] * M[8] - M[5] * M[6]) +
+                M[2] * (M[3] * M[7] - M[4] * M[6])) / det;
+    }
+}
+
+void msk_path_opensim_moment_arms(const msk_model *m, msk_data *d, int muscle, int ncoord, const int *coords,
+                                  double *moment_arms)
+{
+    for (int j = 0; j < m->njoint; j++) {
+        const msk_joint *jt = &m->joints[j];
+        if (jt->type != MSK_JOINT_BALL && jt->type != MSK_JOINT_FREE) continue;
+        /* the joint's rotation coordinates are its first three (rx, ry, rz) */
+        int rot[3] = {jt->coord_adr, jt->coord_adr + 1, jt->coord_adr + 2}, listed = 0;
+        for (int c = 0; c < ncoord; c++) listed |= coords[c] >= rot[0] && coords[c] <= rot[2];
+        if (!listed) continue;
+        double r_q[3], r_u[3], B[9], q[3] = {d->q[rot[0]], d->q[rot[1]], d->q[rot[2]]};
+        msk_path_length(m, d, muscle, 3, rot, r_q);
+        euler_rate_map(q, B);
+        solve_transposed(B, r_q, r_u); /* r_u = N^T r_q, N = B^-1 */
+        for (int c = 0; c < ncoord; c++)
+            if (coords[c] >= rot[0] && coords[c] <= rot[2]) moment_arms[c] = r_u[coords[c] - rot[0]];
+    }
+}

@@ -33,6 +33,19 @@ double msk_path_length(const msk_model *m, msk_data *d, int muscle,
 double msk_path_force_length(const msk_model *m, msk_data *d, int path_force,
                              int ncoord, const int *coords, double *moment_arms);
 
+/* The moment arms OpenSim 4.x's computeMomentArm reports, from the -dl/dq
+ * ones msk_path_length gave for the same ncoord coords (replaced in place).
+ * They differ only for the rotation coordinates of BallJoint and FreeJoint:
+ * OpenSim's speeds there are the angular velocity of M in F (Simbody's Ball
+ * and Free mobilizers), so its "moment arm" is the torque per unit tension
+ * about F's x, y or z axis, r_u = N^T r_q with qdot = N(q) u for the
+ * body-fixed X-Y-Z angles. The networks and datasets keep -dl/dq (the
+ * derivative a network's gradient is trained to), so this serves reports
+ * meant to be compared with OpenSim (`sampler eval`). Needs d after
+ * msk_kinematics. */
+void msk_path_opensim_moment_arms(const msk_model *m, msk_data *d, int muscle, int ncoord, const int *coords,
+                                  double *moment_arms);
+
 /* d->length and d->moment_arm for every muscle (after msk_kinematics). */
 void msk_path_all(const msk_model *m, msk_data *d);
 

@@ -1,6 +1,6 @@
-/* test_joint_types.c - SliderJoint, PlanarJoint, BallJoint, GimbalJoint and
- * FreeJoint are Simbody's Slider, Planar, Ball, Gimbal and Free mobilizers as
- * OpenSim 4.x configures them (Euler angles, not quaternions, for Ball and
+/* test_joint_types.c - UniversalJoint, SliderJoint, PlanarJoint, BallJoint,
+ * GimbalJoint and FreeJoint are Simbody's Universal, Slider, Planar, Ball,
+ * Gimbal and Free mobilizers as OpenSim 4.x configures them (Euler angles, not quaternions, for Ball and
  * Free). For each, on a two-body model with a muscle crossing the joint:
  * the child body's pose against X_FM(q) written out here from elementary
  * rotations and a translation in F, the same model with the equivalent
@@ -55,6 +55,7 @@ static const char DOCUMENT[] =
 #define CUSTOM(coords, axes) \
     "<CustomJoint name=\"wrist\">" FRAMES coords "<SpatialTransform>" axes "</SpatialTransform></CustomJoint>"
 
+#define UNIVERSAL_COORDS COORDS(COORD("flex") COORD("dev"))
 #define SLIDER_COORDS COORDS(COORD("tx"))
 #define PLANAR_COORDS COORDS(COORD("rz") COORD("tx") COORD("ty"))
 #define EULER_COORDS COORDS(COORD("rx") COORD("ry") COORD("rz"))
@@ -99,6 +100,15 @@ static void body_xyz(const double q[3], double R[9])
 /* q: the joint's own coordinates in file order; p in F. */
 typedef void (*x_fm_fn)(const double *q, double R[9], double p[3]);
 
+static void universal_x_fm(const double *q, double R[9], double p[3])
+{
+    double Rx[9], Ry[9];
+    rot_x(q[0], Rx);
+    rot_y(q[1], Ry);
+    mat_mul(Rx, Ry, R);
+    p[0] = p[1] = p[2] = 0;
+}
+
 static void slider_x_fm(const double *q, double R[9], double p[3])
 {
     rot_x(0, R);
@@ -133,6 +143,10 @@ typedef struct joint_case {
 } joint_case;
 
 static const joint_case CASES[] = {
+    {"UniversalJoint", MSK_JOINT_UNIVERSAL, 2, "<UniversalJoint name=\"wrist\">" FRAMES UNIVERSAL_COORDS "</UniversalJoint>",
+     CUSTOM(UNIVERSAL_COORDS, AXIS("rotation1", "flex", "1 0 0") AXIS("rotation2", "dev", "0 1 0")
+                                  STILL("rotation3", "0 0 1")),
+     universal_x_fm},
     {"SliderJoint", MSK_JOINT_SLIDER, 1, "<SliderJoint name=\"wrist\">" FRAMES SLIDER_COORDS "</SliderJoint>",
      CUSTOM(SLIDER_COORDS, STILL("rotation1", "1 0 0") STILL("rotation2", "0 1 0") STILL("rotation3", "0 0 1")
                                AXIS("translation1", "tx", "1 0 0")),

@@ -369,32 +369,32 @@ static void draw_axes(msk_canvas *c, const frame *f, const axis *ax, const axis 
     }
 }
 
+/* Start of a w-long text centred on [lo, hi], kept within [PAD, limit - PAD]. */
+static double centred_start(double lo, double hi, int w, int limit)
+{
+    double x = (lo + hi) / 2.0 - w / 2.0;
+    if (x + w > limit - PAD) x = limit - PAD - w;
+    if (x < PAD) x = PAD;
+    return x;
+}
+
 /* Title centred over the frame (kept on the canvas), x label under the
  * ticks, y label vertical at the left edge. */
 static void draw_labels(msk_canvas *c, int W, int H, const frame *f, const char *title, double title_size,
                         const char *xlabel, const char *ylabel)
 {
     if (!empty(title)) {
-        int w = text_w(title, title_size, 1);
-        double x = (f->left + f->right) / 2.0 - w / 2.0;
-        if (x + w > W - PAD) x = W - PAD - w;
-        if (x < PAD) x = PAD;
+        double x = centred_start(f->left, f->right, text_w(title, title_size, 1), W);
         text_at(c, title, x, PAD, title_size, 1, INK, LEFT, TOP);
     }
     if (!empty(xlabel)) {
         double size = fit_size(xlabel, LABEL_SIZE, 0, W - 2 * PAD);
-        int w = text_w(xlabel, size, 0);
-        double x = (f->left + f->right) / 2.0 - w / 2.0;
-        if (x + w > W - PAD) x = W - PAD - w;
-        if (x < PAD) x = PAD;
+        double x = centred_start(f->left, f->right, text_w(xlabel, size, 0), W);
         text_at(c, xlabel, x, H - PAD, size, 0, INK, LEFT, BOTTOM);
     }
     if (!empty(ylabel)) {
         double size = fit_size(ylabel, LABEL_SIZE, 0, H - 2 * PAD);
-        int w = text_w(ylabel, size, 0);
-        double y = (f->top + f->bottom) / 2.0 - w / 2.0;
-        if (y + w > H - PAD) y = H - PAD - w;
-        if (y < PAD) y = PAD;
+        double y = centred_start(f->top, f->bottom, text_w(ylabel, size, 0), H);
         msk_canvas_text(c, ylabel, PAD, (int)lround(y), size, 0, INK, 1);
     }
 }

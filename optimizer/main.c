@@ -19,6 +19,7 @@
 #include <sys/stat.h>
 
 #include "capacity.h"
+#include "dynamics_cmd.h"
 #include "msk/cli.h"
 #include "msk/osim.h"
 #include "msk/plan.h"
@@ -29,14 +30,15 @@
 
 enum {
     OPT_MODEL, OPT_WEIGHTS, OPT_SCALES, OPT_VOLUMES, OPT_OUT, OPT_POSES, OPT_MUSCLE_PARAMETERS,
+    OPT_INPUT, OPT_CONTACT, OPT_SHAPE, OPT_JACOBIAN, OPT_SPHERES,
     OPT_PAPER, OPT_ALLOW_EXTRAPOLATION, /* flags */
     NOPT
 };
 #define BIT(o) MSK_CLI_BIT(o)
 
 static const char *const option_names[NOPT] = {
-    "--model", "--weights", "--scales", "--volumes", "--out", "--poses", "--muscle-parameters", "--paper",
-    "--allow-extrapolation",
+    "--model", "--weights", "--scales", "--volumes", "--out", "--poses", "--muscle-parameters",
+    "--input", "--contact", "--shape", "--jacobian", "--spheres", "--paper", "--allow-extrapolation",
 };
 
 static const char *shared_dir(void)
@@ -398,6 +400,15 @@ done:
     return status;
 }
 
+static int run_dynamics(const char *const *opt, msk_error *err)
+{
+    char spheres[4096];
+    snprintf(spheres, sizeof spheres, "%s/reference/contact_spheres.tsv", shared_dir());
+    dynamics_command_args a = {opt[OPT_MODEL], opt[OPT_INPUT], opt[OPT_CONTACT], opt[OPT_SHAPE],
+                               opt[OPT_JACOBIAN], opt[OPT_SPHERES] ? opt[OPT_SPHERES] : spheres};
+    return dynamics_command(&a, stdout, err) ? MSK_EXIT_ERROR : 0;
+}
+
 static const msk_cli_command commands[] = {
     {"capacity",
      "--model M.osim --weights weights/NAME/ [--scales S.tsv] [--volumes V.tsv] [--paper] [--poses 20] "
@@ -405,16 +416,25 @@ static const msk_cli_command commands[] = {
      BIT(OPT_MODEL) | BIT(OPT_WEIGHTS) | BIT(OPT_SCALES) | BIT(OPT_VOLUMES) | BIT(OPT_OUT) | BIT(OPT_POSES) |
          BIT(OPT_MUSCLE_PARAMETERS) | BIT(OPT_PAPER) | BIT(OPT_ALLOW_EXTRAPOLATION),
      BIT(OPT_MODEL) | BIT(OPT_WEIGHTS) | BIT(OPT_OUT), run_capacity},
+    {"dynamics",
+     "--model M.osim --input IN.tsv [--contact none|sprint|running] [--shape scaletool|paper] "
+     "[--jacobian J.tsv] [--spheres S.tsv]",
+     BIT(OPT_MODEL) | BIT(OPT_INPUT) | BIT(OPT_CONTACT) | BIT(OPT_SHAPE) | BIT(OPT_JACOBIAN) | BIT(OPT_SPHERES),
+     BIT(OPT_MODEL) | BIT(OPT_INPUT), run_dynamics},
 };
 
 int main(int argc, char **argv)
 {
     static const msk_cli cli = {
-        "optimizer", NOPT, option_names, BIT(OPT_PAPER) | BIT(OPT_ALLOW_EXTRAPOLATION), commands, 1,
+        "optimizer", NOPT, option_names, BIT(OPT_PAPER) | BIT(OPT_ALLOW_EXTRAPOLATION), commands, 2,
         "capacity: maximal isometric hip, knee and ankle moments (both directions, --poses poses across the "
         "sampling range) from the vetted networks (Ipopt), the reference geometry (Ipopt) and in closed form; "
         "--paper adds uniform 0.85 / 1.15 and the paper's sprint- and marathon-optimised segment factors "
         "(from $MSK_SHARED/reference/paper-models). A model or pose outside a network's training domain is "
-        "refused, naming it, unless --allow-extrapolation.\n"};
+        "refused, naming it, unless --allow-extrapolation.\n"
+        "dynamics: the skeleton's inverse dynamics with foot-ground contact (msk/skeleton.h) on every row of "
+        "IN.tsv: generalised forces, ground reaction forces and moments per foot, body origins, body mass and "
+        "height, %.17g, on stdout; --jacobian writes every non-zero derivative (row output input value). "
+        "Spheres from $MSK_SHARED/reference/contact_spheres.tsv unless --spheres.\n"};
     return msk_cli_main(&cli, argc, argv);
 }

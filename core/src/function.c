@@ -1,6 +1,7 @@
 /* function.c - values and first and second derivatives of the OpenSim function
  * types. */
 #include <math.h>
+#include <stddef.h>
 
 #include "msk/function.h"
 
@@ -136,66 +137,82 @@ double msk_function_eval(const msk_model *m, const msk_function *f, double x,
     return f->scale * v;
 }
 
-/* ---- value, first and second derivative --------------------------------- */
-/* Same operations as spline_eval for the value and slope (bit-identical). */
-static double spline_eval2(int n, const double *p, double t, double *d1, double *d2)
+/* ---- value and first to third derivatives ------------------------------- */
+/* Same operations as spline_eval for the value and slope (bit-identical). The
+ * third derivative is 6d on an interval (6d[0] at the first knot) and 0 at
+ * the last knot and outside, where the spline continues as a straight line. */
+static double spline_eval3(int n, const double *p, double t, double *d1, double *d2, double *d3)
 {
     const double *x = p, *y = p + n, *b = p + 2 * n, *c = p + 3 * n, *d = p + 4 * n;
     int last = n - 1;
     if (t < x[0] || t > x[last]) {
         int e = t < x[0] ? 0 : last;
         *d1 = b[e];
-        *d2 = 0.0;
+        *d2 = *d3 = 0.0;
         return y[e] + (t - x[e]) * b[e];
     }
-    if (fabs(t - x[0]) < SPLINE_KNOT_TOLERANCE) { *d1 = b[0]; *d2 = 2.0 * c[0]; return y[0]; }
-    if (fabs(t - x[last]) < SPLINE_KNOT_TOLERANCE) { *d1 = b[last]; *d2 = 2.0 * c[last]; return y[last]; }
+    if (fabs(t - x[0]) < SPLINE_KNOT_TOLERANCE) {
+        *d1 = b[0]; *d2 = 2.0 * c[0]; *d3 = 6.0 * d[0];
+        return y[0];
+    }
+    if (fabs(t - x[last]) < SPLINE_KNOT_TOLERANCE) {
+        *d1 = b[last]; *d2 = 2.0 * c[last]; *d3 = 0.0;
+        return y[last];
+    }
     int k = spline_interval(n, x, t);
     double dx = t - x[k];
     *d1 = b[k] + dx * (2.0 * c[k] + 3.0 * dx * d[k]);
     *d2 = 2.0 * c[k] + 6.0 * dx * d[k];
+    *d3 = 6.0 * d[k];
     return y[k] + dx * (b[k] + dx * (c[k] + dx * d[k]));
 }
 
-/* Horner for p, p' and p'' (p'' uses p' before its update, p' uses p). */
-static double polynomial_eval2(int n, const double *c, double t, double *d1, double *d2)
+/* Horner for p, p', p'' and p''' (each update uses the lower derivative
+ * before its own update). */
+static double polynomial_eval3(int n, const double *c, double t, double *d1, double *d2, double *d3)
 {
-    double v = c[0], dv = 0.0, ddv = 0.0;
+    double v = c[0], dv = 0.0, ddv = 0.0, dddv = 0.0;
     for (int i = 1; i < n; i++) {
+        dddv = dddv * t + 3.0 * ddv;
         ddv = ddv * t + 2.0 * dv;
         dv = dv * t + v;
         v = v * t + c[i];
     }
     *d1 = dv;
     *d2 = ddv;
+    *d3 = dddv;
     return v;
+}
+
+double msk_function_eval3(const msk_model *m, const msk_function *f, double x,
+                          double *d1, double *d2, double *d3)
+{
+    const double *p = m->fdata + f->adr;
+    double v, dv = 0.0, ddv = 0.0, dddv = 0.0;
+    switch (f->type) {
+    case MSK_FN_LINEAR:
+        v = p[0] * x + p[1];
+        dv = p[0];
+        break;
+    case MSK_FN_POLYNOMIAL:
+        v = polynomial_eval3(f->n, p, x, &dv, &ddv, &dddv);
+        break;
+    case MSK_FN_SIMMSPLINE:
+        v = spline_eval3(f->n, p, x, &dv, &ddv, &dddv);
+        break;
+    case MSK_FN_CONSTANT:
+    default:
+        v = p[0];
+        break;
+    }
+    if (d1) *d1 = f->scale * dv;
+    if (d2) *d2 = f->scale * ddv;
+    if (d3) *d3 = f->scale * dddv;
+    return f->scale * v;
 }
 
 double msk_function_eval2(const msk_model *m, const msk_function *f, double x,
                           double *d1, double *d2)
 {
-    const double *p = m->fdata + f->adr;
-    double v, dv, ddv;
-    switch (f->type) {
-    case MSK_FN_LINEAR:
-        v = p[0] * x + p[1];
-        dv = p[0];
-        ddv = 0.0;
-        break;
-    case MSK_FN_POLYNOMIAL:
-        v = polynomial_eval2(f->n, p, x, &dv, &ddv);
-        break;
-    case MSK_FN_SIMMSPLINE:
-        v = spline_eval2(f->n, p, x, &dv, &ddv);
-        break;
-    case MSK_FN_CONSTANT:
-    default:
-        v = p[0];
-        dv = 0.0;
-        ddv = 0.0;
-        break;
-    }
-    if (d1) *d1 = f->scale * dv;
-    if (d2) *d2 = f->scale * ddv;
-    return f->scale * v;
+    return msk_function_eval3(m, f, x, d1, d2, NULL);
 }

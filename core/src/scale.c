@@ -1,5 +1,4 @@
 /* scale.c - OpenSim 4.3 ScaleTool with manual factors (spec section 4). */
-#include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -7,57 +6,8 @@
 #include "msk/kinematics.h"
 #include "msk/path.h"
 #include "msk/scale.h"
+#include "msk/skeleton.h"
 #include "msk/tsv.h"
-
-/* SimTK::isNumericallyEqual: relative to max(|a|, |b|, 1), tolerance
- * SignificantReal = eps^(7/8). */
-static int numerically_equal(double a, double b)
-{
-    double scale = fmax(fmax(fabs(a), fabs(b)), 1.0);
-    return fabs(a - b) <= scale * pow(DBL_EPSILON, 0.875);
-}
-
-/* Index of the smallest diagonal moment; ties go to x, then y. */
-static int cylinder_axis(const double I[6])
-{
-    if (I[0] <= I[1]) return I[0] <= I[2] ? 0 : 2;
-    return I[1] <= I[2] ? 1 : 2;
-}
-
-/* Body::scaleInertialProperties: mass scaled by |sx sy sz|; the inertia
- * exactly when the factors are equal, else as a cylinder along the axis of
- * least inertia. */
-static void scale_mass_properties(msk_body *b, const double s[3])
-{
-    double m0 = b->mass, ms = fabs(s[0] * s[1] * s[2]);
-    double *I = b->inertia;
-    b->mass *= ms;
-    if (b->mass <= DBL_EPSILON) {
-        for (int i = 0; i < 6; i++) I[i] = 0.0;
-        return;
-    }
-    if (numerically_equal(s[0], s[1]) && numerically_equal(s[1], s[2])) {
-        for (int i = 0; i < 6; i++) I[i] = I[i] * ms * (s[0] * s[0]);
-        return;
-    }
-    int axis = cylinder_axis(I);
-    double term = 2.0 * I[axis] / m0;
-    double radius = term < 0.0 ? 0.0 : sqrt(term);
-    int oa = axis == 0 ? 1 : 0;
-    term = 12.0 * (I[oa] - 0.25 * m0 * radius * radius) / m0;
-    double length = term < 0.0 ? 0.0 : sqrt(term);
-    length *= s[axis];
-    int o1 = (axis + 1) % 3, o2 = (axis + 2) % 3;
-    if (o1 > o2) { int t = o1; o1 = o2; o2 = t; }
-    double rad_sqr = radius * s[o1] * radius * s[o2];
-    double side = b->mass * ((length * length / 12.0) + 0.25 * rad_sqr);
-    I[axis] = 0.5 * b->mass * rad_sqr;
-    I[o1] = side;
-    I[o2] = side;
-    I[3] = I[3] * (s[0] * s[1]) * ms;
-    I[4] = I[4] * (s[0] * s[2]) * ms;
-    I[5] = I[5] * (s[1] * s[2]) * ms;
-}
 
 static void scale_vec(double v[3], const double s[3])
 {
@@ -69,6 +19,12 @@ static int is_identity_linear(const msk_model *m, const msk_function *f)
 {
     const double *p = m->fdata + f->adr;
     return f->type == MSK_FN_LINEAR && !f->has_multiplier && p[0] == 1.0 && p[1] == 0.0;
+}
+
+int msk_scale_translation_scales(const msk_model *m, const msk_joint *jt, int axis)
+{
+    if (jt->type != MSK_JOINT_CUSTOM || jt->parent_body == 0 || axis < 3 || axis > 5) return 0;
+    return !is_identity_linear(m, &m->functions[jt->axes[axis].fn]);
 }
 
 static void multiply_function(msk_function *f, double factor)
@@ -85,12 +41,10 @@ static void scale_joint(msk_model *m, msk_joint *jt, const double *factors)
     const double *sp = factors + 3 * jt->parent_body, *sc = factors + 3 * jt->child_body;
     if (jt->parent_body > 0) scale_vec(jt->parent_pos, sp);
     scale_vec(jt->child_pos, sc);
-    if (jt->type != MSK_JOINT_CUSTOM || jt->parent_body == 0) return;
     for (int i = 3; i < 6; i++) {
-        msk_function *f = &m->functions[jt->axes[i].fn];
-        if (is_identity_linear(m, f)) continue;
+        if (!msk_scale_translation_scales(m, jt, i)) continue;
         const double *a = jt->axes[i].axis;
-        multiply_function(f, a[0] * sp[0] + a[1] * sp[1] + a[2] * sp[2]);
+        multiply_function(&m->functions[jt->axes[i].fn], a[0] * sp[0] + a[1] * sp[1] + a[2] * sp[2]);
     }
 }
 
@@ -146,10 +100,12 @@ msk_model *msk_scale(const msk_model *model, const double *factors,
     if (check_factors(model, factors, target_mass, err)) return NULL;
     msk_model *m = msk_model_copy(model);
     if (!m) { msk_error_set(err, "out of memory"); return NULL; }
+    /* Body::scaleInertialProperties: the skeleton's ScaleTool shape rule, so
+       that the dynamics differentiates exactly this map. */
     for (int b = 1; b < m->nbody; b++) {
         msk_body *body = &m->bodies[b];
-        scale_vec(body->com, factors + 3 * b);
-        scale_mass_properties(body, factors + 3 * b);
+        msk_shape_body(model, MSK_SHAPE_SCALETOOL, b, factors + 3 * b, &body->mass, body->com,
+                       body->inertia);
         scale_vec(body->scale, factors + 3 * b);
     }
     for (int j = 0; j < m->njoint; j++) scale_joint(m, &m->joints[j], factors);

@@ -25,6 +25,12 @@ double msk_function_eval(const msk_model *m, const msk_function *f, double x,
 double msk_function_eval2(const msk_model *m, const msk_function *f, double x,
                           double *d1, double *d2);
 
+/* msk_function_eval2 plus the third derivative (*d3, may be NULL): 6d on a
+ * SimmSpline interval, 0 outside the knots. The skeleton's derivatives of its
+ * velocity-product terms need it (skeleton.h). */
+double msk_function_eval3(const msk_model *m, const msk_function *f, double x,
+                          double *d1, double *d2, double *d3);
+
 /* Coefficients b, c, d of OpenSim's SimmSpline (Forsythe-Malcolm-Moler end
  * conditions) for knots x[n], values y[n]. Knot spacings below 1e-7 are raised
  * to 1e-7 as OpenSim does. Fails for n < 2 or decreasing knots. */

@@ -3,6 +3,7 @@
 #define MSK_IO_H
 
 #include <stddef.h>
+#include <stdio.h>
 #include "msk/error.h"
 
 #ifdef __cplusplus
@@ -18,6 +19,14 @@ char *msk_read_file(const char *path, size_t *size, msk_error *err);
  * record of the files they were made from, for people; identity is by
  * content (SHA-256), never by the path string. */
 const char *msk_file_name(const char *path);
+
+/* A file written whole or not at all: written to PATH.tmp.PID, renamed to
+ * PATH by commit (which reports a failed write), removed by abort, so a
+ * killed run never leaves a half-written PATH. */
+typedef struct msk_atomic_file msk_atomic_file;
+msk_atomic_file *msk_atomic_open(const char *path, FILE **f, msk_error *err);
+int msk_atomic_commit(msk_atomic_file *a, msk_error *err);
+void msk_atomic_abort(msk_atomic_file *a);
 
 #ifdef __cplusplus
 }

@@ -16,6 +16,11 @@ extern "C" {
 msk_model *msk_scale(const msk_model *model, const double *factors,
                      double target_mass, msk_error *err);
 
+/* 1 when the ScaleTool multiplies translation axis `axis` (3..5) of joint jt
+ * by (axis . s_parent): a CustomJoint's translation functions that are not
+ * the identity LinearFunction(1, 0), on a joint whose parent is not ground. */
+int msk_scale_translation_scales(const msk_model *m, const msk_joint *jt, int axis);
+
 /* Factors from a `body x y z` table (header row; bodies not listed keep 1).
  * factors: nbody x 3, filled with 1 first. */
 int msk_scale_read_tsv(const msk_model *model, const char *path,

@@ -7,7 +7,11 @@
  * built independently from the core's coordinate twists: M (qddot(tau) -
  * qddot(0)) = tau, M qddot(0) = G at rest, qddot linear in tau, and the energy
  * (from the core) conserved while integrating Simbody's accelerations; with the
- * pelvis welded and free. Errors come back as messages, never as crashes. */
+ * pelvis welded and free. Inverse dynamics and mass matrix (the oracle for the
+ * native inverse dynamics): M symmetric and positive definite, equal to the
+ * core's, forward dynamics undoing the inverse dynamics, tau(qddot) - tau(0) =
+ * M qddot, gravity forces equal to the core's, and the weight on pelvis_ty at
+ * the all-zero state. Errors come back as messages, never as crashes. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -348,6 +352,168 @@ done:
     msk_data_destroy(d);
 }
 
+/* ---- inverse dynamics and mass matrix ---------------------------------------- */
+/* Cholesky of the free coordinates' block of M (row-major ncoord x ncoord);
+ * returns the smallest pivot (<= 0: not positive definite). */
+static double cholesky_min_pivot(const msk_model *m, const double *M, const unsigned char *free_coord)
+{
+    int n = m->ncoord, nf = 0;
+    int *idx = malloc(sizeof *idx * (size_t)n);
+    for (int k = 0; k < n; k++)
+        if (free_coord[k]) idx[nf++] = k;
+    double *L = calloc((size_t)nf * (size_t)nf, sizeof *L), min_pivot = INFINITY;
+    for (int j = 0; j < nf && min_pivot > 0.0; j++) {
+        double d = M[idx[j] * n + idx[j]];
+        for (int e = 0; e < j; e++) d -= L[j * nf + e] * L[j * nf + e];
+        min_pivot = fmin(min_pivot, d);
+        if (!(d > 0.0)) break;
+        L[j * nf + j] = sqrt(d);
+        for (int i = j + 1; i < nf; i++) {
+            double v = M[idx[i] * n + idx[j]];
+            for (int e = 0; e < j; e++) v -= L[i * nf + e] * L[j * nf + e];
+            L[i * nf + j] = v / L[j * nf + j];
+        }
+    }
+    free(L);
+    free(idx);
+    return min_pivot;
+}
+
+/* msk_simbody_mass_matrix and msk_simbody_inverse_dynamics at random states:
+ * M symmetric (1e-12 relative) and positive definite (Cholesky); inverse
+ * dynamics undone by forward dynamics (qddot back to 1e-8 relative);
+ * tau(qddot) - tau(0) = M qddot (1e-9); M and the gravity forces tau(q, 0, 0)
+ * = -G equal to those built from the core's twists (1e-9); welded coordinates
+ * 0 in M and tau. With the pelvis free, at the all-zero state the pelvis_ty
+ * force carries the weight: total mass * |g| (1e-9). */
+static void check_inverse_dynamics(const msk_model *m, test_rng *rng, int fix_pelvis, const char *label)
+{
+    int n = m->ncoord;
+    msk_error err;
+    msk_data *d = msk_data_create(m);
+    unsigned char *free_coord = malloc((size_t)n);
+    for (int k = 0; k < n; k++) free_coord[k] = !(fix_pelvis && is_pelvis(m, k));
+    double *M = malloc(sizeof *M * (size_t)n * (size_t)n);
+    core_dynamics cd = {malloc(sizeof(double) * (size_t)n * (size_t)n), malloc(sizeof(double) * (size_t)n),
+                        0.0, 0.0};
+    double *inertia = calloc(6 * (size_t)m->nbody, sizeof *inertia);
+    double *qdd = malloc(sizeof(double) * 6 * (size_t)n);
+    double *tau = qdd + n, *tau0 = qdd + 2 * n, *back = qdd + 3 * n, *zero = qdd + 4 * n, *mq = qdd + 5 * n;
+    memset(zero, 0, sizeof *zero * (size_t)n);
+    double worst_sym = 0.0, min_pivot = INFINITY, worst_back = 0.0, worst_mq = 0.0, worst_core_m = 0.0,
+           worst_core_g = 0.0;
+    int welded_zero = 1;
+
+    msk_simbody *s = NULL;
+    for (int t = 0; t < 5; t++) {
+        random_pose(m, rng, d->q);
+        for (int k = 0; k < n; k++) {
+            d->qdot[k] = test_uniform(rng, -2.0, 2.0);
+            qdd[k] = test_uniform(rng, -10.0, 10.0);
+        }
+        msk_simbody_destroy(s);
+        s = msk_simbody_create(m, fix_pelvis, d->q, &err);
+        TEST_CHECK(s, "%s: create: %s", label, err.message);
+        if (!s) goto done;
+        for (int b = 1; b < m->nbody; b++) msk_simbody_body_inertia(s, b, inertia + 6 * b);
+        if (msk_simbody_mass_matrix(s, d->q, M, &err) ||
+            msk_simbody_inverse_dynamics(s, d->q, d->qdot, qdd, tau, &err) ||
+            msk_simbody_inverse_dynamics(s, d->q, d->qdot, zero, tau0, &err) ||
+            msk_simbody_accelerations(s, d->q, d->qdot, tau, back, &err)) {
+            TEST_CHECK(0, "%s: %s", label, err.message);
+            goto done;
+        }
+        /* (a) symmetric, positive definite */
+        double mmax = 0.0, asym = 0.0;
+        for (int k = 0; k < n * n; k++) mmax = fmax(mmax, fabs(M[k]));
+        for (int k = 0; k < n; k++)
+            for (int l = 0; l < n; l++) asym = fmax(asym, fabs(M[k * n + l] - M[l * n + k]));
+        worst_sym = fmax(worst_sym, asym / mmax);
+        min_pivot = fmin(min_pivot, cholesky_min_pivot(m, M, free_coord));
+        /* (b) forward dynamics returns qddot */
+        double err_back = 0.0, scale = 0.0;
+        for (int k = 0; k < n; k++) {
+            if (!free_coord[k]) continue;
+            err_back = fmax(err_back, fabs(back[k] - qdd[k]));
+            scale = fmax(scale, fabs(qdd[k]));
+        }
+        worst_back = fmax(worst_back, err_back / scale);
+        /* (c) tau(qddot) - tau(0) = M qddot */
+        double err_mq = 0.0;
+        scale = 0.0;
+        for (int k = 0; k < n; k++) {
+            mq[k] = 0.0;
+            for (int l = 0; l < n; l++) mq[k] += M[k * n + l] * (free_coord[l] ? qdd[l] : 0.0);
+            err_mq = fmax(err_mq, fabs(tau[k] - tau0[k] - mq[k]));
+            scale = fmax(scale, fabs(mq[k]));
+        }
+        worst_mq = fmax(worst_mq, err_mq / scale);
+        /* welded coordinates: 0 in M and tau */
+        for (int k = 0; k < n; k++) {
+            if (free_coord[k]) continue;
+            if (tau[k] != 0.0 || tau0[k] != 0.0) welded_zero = 0;
+            for (int l = 0; l < n; l++)
+                if (M[k * n + l] != 0.0 || M[l * n + k] != 0.0) welded_zero = 0;
+        }
+        /* M and the gravity forces from the core's twists (at rest:
+           tau(q, 0, 0) = -G) */
+        core_dynamics_eval(m, d, free_coord, inertia, &cd);
+        if (msk_simbody_inverse_dynamics(s, d->q, zero, zero, tau0, &err)) {
+            TEST_CHECK(0, "%s: %s", label, err.message);
+            goto done;
+        }
+        double dm = 0.0, cm = 0.0, dg = 0.0, cg = 0.0;
+        for (int k = 0; k < n * n; k++) {
+            dm = fmax(dm, fabs(M[k] - cd.M[k]));
+            cm = fmax(cm, fabs(cd.M[k]));
+        }
+        for (int k = 0; k < n; k++) {
+            dg = fmax(dg, fabs(tau0[k] + cd.G[k]));
+            cg = fmax(cg, fabs(cd.G[k]));
+        }
+        worst_core_m = fmax(worst_core_m, dm / cm);
+        worst_core_g = fmax(worst_core_g, dg / cg);
+    }
+    printf("%s: 5 states: |M - M^T| %.3g relative, smallest Cholesky pivot %.3g; qddot back from "
+           "forward dynamics %.3g; tau(qddot) - tau(0) - M qddot %.3g; M - core %.3g, gravity - core %.3g\n",
+           label, worst_sym, min_pivot, worst_back, worst_mq, worst_core_m, worst_core_g);
+    TEST_CHECK(worst_sym <= 1e-12, "%s: M not symmetric (%.3g)", label, worst_sym);
+    TEST_CHECK(min_pivot > 0.0, "%s: M not positive definite (pivot %.3g)", label, min_pivot);
+    TEST_CHECK(worst_back <= 1e-8, "%s: forward dynamics of tau gives qddot off by %.3g", label, worst_back);
+    TEST_CHECK(worst_mq <= 1e-9, "%s: tau(qddot) - tau(0) != M qddot (%.3g)", label, worst_mq);
+    TEST_CHECK(worst_core_m <= 1e-9, "%s: M differs from the core's by %.3g", label, worst_core_m);
+    TEST_CHECK(worst_core_g <= 1e-9, "%s: gravity forces differ from the core's by %.3g", label, worst_core_g);
+    TEST_CHECK(welded_zero, "%s: welded coordinates not 0 in M or tau", label);
+
+    if (!fix_pelvis) {
+        /* All-zero state: the pelvis_ty force is the weight (the shim keeps
+           the model's masses). */
+        double total = 0.0, g = sqrt(m->gravity[0] * m->gravity[0] + m->gravity[1] * m->gravity[1] +
+                                     m->gravity[2] * m->gravity[2]);
+        for (int b = 1; b < m->nbody; b++) total += m->bodies[b].mass;
+        int ty = msk_model_coordinate(m, "pelvis_ty");
+        TEST_CHECK(ty >= 0, "%s: no pelvis_ty", label);
+        if (ty >= 0 && msk_simbody_inverse_dynamics(s, zero, zero, zero, tau, &err) == MSK_OK) {
+            double rel = fabs(tau[ty] - total * g) / (total * g);
+            printf("%s: all-zero state: pelvis_ty force %.9g N, total mass %.6g kg * |g| %.6g = %.9g N "
+                   "(relative %.3g)\n", label, tau[ty], total, g, total * g, rel);
+            TEST_CHECK(rel <= 1e-9, "%s: pelvis_ty force %.9g N, weight %.9g N", label, tau[ty], total * g);
+        } else if (ty >= 0) {
+            TEST_CHECK(0, "%s: %s", label, err.message);
+        }
+    }
+
+done:
+    msk_simbody_destroy(s);
+    free(qdd);
+    free(inertia);
+    free(cd.M);
+    free(cd.G);
+    free(M);
+    free(free_coord);
+    msk_data_destroy(d);
+}
+
 /* ---- inertias ------------------------------------------------------------- */
 /* Simbody gets the model's central inertias bitwise, except those violating
  * the triangle inequality (generic Hamner: the toes), which become the nearest
@@ -476,7 +642,7 @@ static void check_errors(const msk_model *m)
 {
     msk_error err;
     msk_data *d = msk_data_create(m);
-    double *acc = malloc(sizeof *acc * (size_t)m->ncoord);
+    double *acc = calloc((size_t)m->ncoord, sizeof *acc);
     msk_simbody *s = msk_simbody_create(m, 1, NULL, &err);
     TEST_CHECK(s, "create: %s", err.message);
     if (s) {
@@ -485,6 +651,17 @@ static void check_errors(const msk_model *m)
         TEST_CHECK(msk_simbody_accelerations(s, d->q, d->qdot, NULL, acc, &err) == MSK_FAIL &&
                        strstr(err.message, "not finite"),
                    "NaN q accepted (%s)", err.message);
+        double *M = malloc(sizeof *M * (size_t)m->ncoord * (size_t)m->ncoord);
+        err.message[0] = '\0';
+        TEST_CHECK(msk_simbody_mass_matrix(s, d->q, M, &err) == MSK_FAIL && strstr(err.message, "not finite"),
+                   "mass matrix: NaN q accepted (%s)", err.message);
+        d->q[m->ncoord - 1] = 0.0;
+        d->qdot[0] = NAN;
+        err.message[0] = '\0';
+        TEST_CHECK(msk_simbody_inverse_dynamics(s, d->q, d->qdot, acc, M, &err) == MSK_FAIL &&
+                       strstr(err.message, "not finite"),
+                   "inverse dynamics: NaN qdot accepted (%s)", err.message);
+        free(M);
     }
     msk_simbody_destroy(s);
 
@@ -539,6 +716,8 @@ int main(void)
     check_dynamics(m, &rng, 1, "generic, pelvis welded");
     check_dynamics(m, &rng, 0, "generic, pelvis free");
     check_dynamics(scaled, &rng, 1, "scaled, pelvis welded");
+    check_inverse_dynamics(m, &rng, 0, "inverse dynamics, generic, pelvis free");
+    check_inverse_dynamics(m, &rng, 1, "inverse dynamics, generic, pelvis welded");
     check_errors(m);
 
     free(factors);

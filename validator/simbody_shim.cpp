@@ -43,6 +43,7 @@ struct msk_simbody {
     std::vector<double> tau;            /* per model coordinate, applied      */
     std::vector<double> inertia;        /* per body: central inertia used     */
     std::vector<int> adjusted;          /* per body: inertia made physical    */
+    Force::Gravity gravity;             /* the system's gravity element       */
     int nmobility = 0;
     State state;
 
@@ -430,7 +431,7 @@ int build(msk_simbody *s, int fix_pelvis, const double *q_fixed, msk_error *err)
         if (!s->mobod[b].isValid())
             return msk_error_set(err, "body %s is the child of no joint", MSK_NAME(m, m->bodies[b].name));
 
-    SimTK::Force::Gravity(s->forces, s->matter, vec(m->gravity));
+    s->gravity = SimTK::Force::Gravity(s->forces, s->matter, vec(m->gravity));
     SimTK::Force::Custom(s->forces, new CoordinateForces(s));
 
     s->state = s->system.realizeTopology();
@@ -468,6 +469,13 @@ void set_q(msk_simbody *s, const double *q)
     Vector &Q = s->state.updQ();
     for (size_t k = 0; k < s->qindex.size(); k++)
         if (s->qindex[k] >= 0) Q[s->qindex[k]] = q[k];
+}
+
+void set_u(msk_simbody *s, const double *qdot)
+{
+    Vector &U = s->state.updU();
+    for (size_t k = 0; k < s->uindex.size(); k++)
+        if (s->uindex[k] >= 0) U[s->uindex[k]] = qdot[k];
 }
 
 } /* namespace */
@@ -560,11 +568,8 @@ extern "C" int msk_simbody_accelerations(msk_simbody *s, const double *q, const 
             (tau && check_finite(m, tau, "tau", err)))
             return MSK_FAIL;
         set_q(s, q);
-        Vector &U = s->state.updU();
-        for (int k = 0; k < m->ncoord; k++) {
-            if (s->uindex[k] >= 0) U[s->uindex[k]] = qdot[k];
-            s->tau[k] = tau ? tau[k] : 0.0;
-        }
+        set_u(s, qdot);
+        for (int k = 0; k < m->ncoord; k++) s->tau[k] = tau ? tau[k] : 0.0;
         s->state.invalidateAllCacheAtOrAbove(Stage::Dynamics); /* tau changed */
         s->system.realize(s->state, Stage::Acceleration);
         const Vector &udot = s->state.getUDot();
@@ -574,5 +579,55 @@ extern "C" int msk_simbody_accelerations(msk_simbody *s, const double *q, const 
         return fail(err, "accelerations", e.what());
     } catch (...) {
         return fail(err, "accelerations", "unknown exception");
+    }
+}
+
+extern "C" int msk_simbody_inverse_dynamics(msk_simbody *s, const double *q, const double *qdot,
+                                            const double *qddot, double *tau, msk_error *err)
+{
+    try {
+        const msk_model *m = s->m;
+        if (check_finite(m, q, "q", err) || check_finite(m, qdot, "qdot", err) ||
+            check_finite(m, qddot, "qddot", err))
+            return MSK_FAIL;
+        set_q(s, q);
+        set_u(s, qdot);
+        s->system.realize(s->state, Stage::Velocity);
+        /* Gravity as Simbody applies it (m_b g at each mass centre, as spatial
+           forces at the body origins); no other force, no constraints. */
+        const SimTK::Vector_<SimTK::SpatialVec> &gravity = s->gravity.getBodyForces(s->state);
+        Vector udot(s->state.getNU(), 0.0), residual;
+        for (int k = 0; k < m->ncoord; k++)
+            if (s->uindex[k] >= 0) udot[s->uindex[k]] = qddot[k];
+        s->matter.calcResidualForceIgnoringConstraints(s->state, Vector(), gravity, udot, residual);
+        for (int k = 0; k < m->ncoord; k++) tau[k] = s->uindex[k] >= 0 ? residual[s->uindex[k]] : 0.0;
+        return MSK_OK;
+    } catch (const std::exception &e) {
+        return fail(err, "inverse dynamics", e.what());
+    } catch (...) {
+        return fail(err, "inverse dynamics", "unknown exception");
+    }
+}
+
+extern "C" int msk_simbody_mass_matrix(msk_simbody *s, const double *q, double *M, msk_error *err)
+{
+    try {
+        const msk_model *m = s->m;
+        if (check_finite(m, q, "q", err)) return MSK_FAIL;
+        set_q(s, q);
+        s->system.realize(s->state, Stage::Position);
+        SimTK::Matrix Mu;
+        s->matter.calcM(s->state, Mu);
+        int n = m->ncoord;
+        for (int k = 0; k < n; k++)
+            for (int l = 0; l < n; l++) {
+                int i = s->uindex[k], j = s->uindex[l];
+                M[(size_t)k * n + l] = i >= 0 && j >= 0 ? Mu(i, j) : 0.0;
+            }
+        return MSK_OK;
+    } catch (const std::exception &e) {
+        return fail(err, "mass matrix", e.what());
+    } catch (...) {
+        return fail(err, "mass matrix", "unknown exception");
     }
 }

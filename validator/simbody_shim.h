@@ -81,6 +81,28 @@ int msk_simbody_accelerations(msk_simbody *s, const double *q,
                               const double *qdot, const double *tau,
                               double *qddot, msk_error *err);
 
+/* Inverse dynamics, the independent oracle for the native code: the
+ * generalised forces tau (ncoord, coordinate order, N m / N; 0 for welded
+ * coordinates) that produce qddot at q, qdot with gravity acting and nothing
+ * else (no constraints): tau = M(q) qddot + C(q, qdot) - G(q), Simbody's
+ * calcResidualForceIgnoringConstraints with the gravity element's body
+ * forces. Entries of welded coordinates are ignored in q, qdot and qddot.
+ * msk_simbody_accelerations(q, qdot, tau) gives qddot back. */
+int msk_simbody_inverse_dynamics(msk_simbody *s, const double *q,
+                                 const double *qdot, const double *qddot,
+                                 double *tau, msk_error *err);
+
+/* Mass matrix at q (Simbody's calcM): M ncoord x ncoord, row-major, in the
+ * model's coordinate order; rows and columns of welded coordinates 0 (q's
+ * entries for them ignored). Symmetric positive definite on the free
+ * coordinates.
+ * Both functions use the shim's inertias (msk_simbody_body_inertia), not the
+ * model's where those were made physical (Hamner's toes), so a code using
+ * the model's inertias differs by those bodies' share; masses and mass
+ * centres are the model's. */
+int msk_simbody_mass_matrix(msk_simbody *s, const double *q, double *M,
+                            msk_error *err);
+
 #ifdef __cplusplus
 }
 #endif

@@ -12,30 +12,24 @@
 #include "msk/tsv.h"
 
 /* Input column c of the table -> skeleton input index, or an error naming the
- * column. Each input at most once. */
+ * column (msk_tsv_read has refused duplicate columns). */
 static int map_columns(const msk_skeleton *sk, const msk_tsv *t, int *input, msk_error *err)
 {
     msk_skeleton_layout L;
     msk_skeleton_get_layout(sk, &L);
     char name[256];
-    int *seen = calloc((size_t)L.ninput, sizeof *seen);
-    if (!seen) return msk_error_set(err, "out of memory");
-    int status = MSK_OK;
-    for (int c = 0; c < t->ncol && status == MSK_OK; c++) {
+    for (int c = 0; c < t->ncol; c++) {
         input[c] = -1;
         for (int i = 0; i < L.ninput && input[c] < 0; i++) {
             msk_skeleton_input_name(sk, i, name, sizeof name);
             if (!strcmp(name, t->header[c])) input[c] = i;
         }
         if (input[c] < 0)
-            status = msk_error_set(err, "%s:1: unknown column '%s' (expected <coordinate>, <coordinate>.speed, "
-                                   "<coordinate>.acceleration or scale.<body>.x|y|z of the model)",
-                                   t->name, t->header[c]);
-        else if (seen[input[c]]++)
-            status = msk_error_set(err, "%s:1: column '%s' appears twice", t->name, t->header[c]);
+            return msk_error_set(err, "%s:1: unknown column '%s' (expected <coordinate>, <coordinate>.speed, "
+                                 "<coordinate>.acceleration or scale.<body>.x|y|z of the model)",
+                                 t->name, t->header[c]);
     }
-    free(seen);
-    return status;
+    return MSK_OK;
 }
 
 /* One row into q, qdot, qddot (missing 0) and factors (missing 1). */

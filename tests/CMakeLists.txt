@@ -192,3 +192,10 @@ if(MSK_SANITIZE)
     set_property(TEST mpi_equal APPEND PROPERTY ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
   endif()
 endif()
+
+# optimizer dynamics: OpenSim 4.5.2's inverse dynamics with smooth contact
+# (reference/opensim452-dynamics) to 1e-8, the Jacobian file, bad input.
+add_test(NAME dynamics_cli
+         COMMAND ${BASH} ${CMAKE_CURRENT_SOURCE_DIR}/dynamics_cli.sh $<TARGET_FILE:optimizer>
+                 $<TARGET_FILE:tsv_compare>)
+set_tests_properties(dynamics_cli PROPERTIES ENVIRONMENT "MSK_SHARED=${MSK_SHARED}")

@@ -199,3 +199,7 @@ add_test(NAME dynamics_cli
          COMMAND ${BASH} ${CMAKE_CURRENT_SOURCE_DIR}/dynamics_cli.sh $<TARGET_FILE:optimizer>
                  $<TARGET_FILE:tsv_compare>)
 set_tests_properties(dynamics_cli PROPERTIES ENVIRONMENT "MSK_SHARED=${MSK_SHARED}")
+
+# test_skeleton_simbody: the core skeleton against the validator's Simbody
+# system (validator_core: C++, linked with the C++ driver).
+target_link_libraries(test_skeleton_simbody PRIVATE validator_core)

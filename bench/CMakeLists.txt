@@ -17,3 +17,12 @@ endif()
 # poses of one model. Run from the repository root: build/bench/bench_capacity.
 add_executable(bench_capacity bench_capacity.c)
 target_link_libraries(bench_capacity PRIVATE optimizer_core msk)
+
+# bench_skeleton: time per point of the skeleton's inverse dynamics with
+# contact (values; values + Jacobian) beside Simbody's inverse dynamics (the
+# validator's shim: linked with the C++ driver).
+if(TARGET validator_core)
+  enable_language(CXX)
+  add_executable(bench_skeleton bench_skeleton.c)
+  target_link_libraries(bench_skeleton PRIVATE validator_core msk)
+endif()

@@ -7,9 +7,11 @@ target_include_directories(msk
   PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(msk PUBLIC LibXml2::LibXml2 m OpenMP::OpenMP_C)
-# The network evaluator is a hot loop of every later stage (MSK_FAST_FLAGS:
-# see the top-level CMakeLists.txt); msk_mlp_check's isfinite stays valid.
-set_source_files_properties(src/mlp.c PROPERTIES COMPILE_OPTIONS "${MSK_FAST_FLAGS}")
+# The network evaluator and the skeleton's two passes (values; 32-lane
+# tangents) are hot loops of every later stage (MSK_FAST_FLAGS: see the
+# top-level CMakeLists.txt); msk_mlp_check's isfinite stays valid.
+set_source_files_properties(src/mlp.c src/skeleton_value.c src/skeleton_tangent.c
+                            PROPERTIES COMPILE_OPTIONS "${MSK_FAST_FLAGS}")
 
 # dataset.c: serial HDF5 (the top level sets HDF5_PREFER_PARALLEL OFF; found
 # again here so core/ states its own dependency). The headers stay private:
@@ -22,3 +24,12 @@ else()
   target_compile_definitions(msk PRIVATE ${HDF5_C_DEFINITIONS})
   target_link_libraries(msk PRIVATE ${HDF5_C_LIBRARIES})
 endif()
+
+# ode.c: the CVODES integrator (SUNDIALS 6: BDF, Newton, dense or banded
+# direct linear solver) that the validator's audits and the optimizer share.
+# Private: msk/ode.h shows no SUNDIALS type, so users need only libmsk.
+find_package(SUNDIALS 6 REQUIRED CONFIG)
+target_link_libraries(msk PRIVATE
+  SUNDIALS::cvodes_shared SUNDIALS::nvecserial_shared
+  SUNDIALS::sunmatrixband_shared SUNDIALS::sunlinsolband_shared
+  SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared)

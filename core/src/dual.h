@@ -77,11 +77,6 @@ static inline void dn_apply(dn *o, const dn *a, double f, double df)
 
 static inline void dn_sqrt(dn *o, const dn *a) { double r = sqrt(a->v); dn_apply(o, a, r, 0.5 / r); }
 static inline void dn_tanh(dn *o, const dn *a) { double t = tanh(a->v); dn_apply(o, a, t, 1.0 - t * t); }
-static inline void dn_pow(dn *o, const dn *a, double e)
-{
-    double p = pow(a->v, e);
-    dn_apply(o, a, p, e * pow(a->v, e - 1.0));
-}
 static inline void dn_fabs(dn *o, const dn *a) { if (a->v < 0.0) dn_neg(o, a); else dn_copy(o, a); }
 
 /* Tangent-only update o.t += c b.t (o's value unchanged): rotations carry

@@ -33,16 +33,22 @@
 #define CAT(a, b) CAT_(a, b)
 #define ENTRY(name) CAT(name, SUFFIX)
 
+/* The per-body state, as one field list so that the derivative pass can
+ * read the value pass's work (the same fields as plain doubles; a dn of
+ * DN = 0 is a struct of one double, laid out as a double). */
+#define BODY_STATE_FIELDS(T)                                                   \
+    T phi[3];        /* tangent of R as an angular vector                   */ \
+    T p[3];          /* origin in ground                                    */ \
+    T V[6], A[6];    /* twist and its rate at the ground origin             */ \
+    T W[6];          /* wrench (n at the origin, f): body, then the whole     \
+                        subtree after the backward pass                     */ \
+    T mass, com[3];  /* scaled mass, mass centre (body frame)               */ \
+    T inertia[6];    /* scaled central inertia, body frame                  */ \
+    T cg[3];         /* mass centre in ground                               */
+
 typedef struct body_state {
     double R[9];             /* body -> ground                               */
-    dn phi[3];               /* tangent of R as an angular vector            */
-    dn p[3];                 /* origin in ground                             */
-    dn V[6], A[6];           /* twist and its rate at the ground origin      */
-    dn W[6];                 /* wrench (n at the origin, f): body, then the
-                                whole subtree in the backward pass           */
-    dn mass, com[3];         /* scaled mass, mass centre (body frame)        */
-    dn inertia[6];           /* scaled central inertia, body frame           */
-    dn cg[3];                /* mass centre in ground                        */
+    BODY_STATE_FIELDS(dn)
 } body_state;
 
 typedef struct pass_work {
@@ -55,20 +61,32 @@ typedef struct pass_work {
 
 static size_t align64(size_t n) { return (n + 63) & ~(size_t)63; }
 
-static size_t pass_work_size(const msk_skeleton *sk)
+/* Byte offsets of the body array and of the dn block for the given sizes of
+ * a body state and of a dn (both instantiations lay their work out so). */
+static size_t work_layout(const msk_skeleton *sk, size_t body_size, size_t dn_size, size_t *dn_offset)
 {
     const msk_skeleton_layout *L = &sk->L;
     size_t ndn = (size_t)(6 + 3) * (size_t)L->ncoord + 3 * (size_t)L->nbody + (size_t)L->noutput;
-    return 64 + align64((size_t)L->nbody * sizeof(body_state)) + align64(ndn * sizeof(dn));
+    *dn_offset = align64((size_t)L->nbody * body_size);
+    return 64 + *dn_offset + align64(ndn * dn_size);
 }
+
+static size_t pass_work_size(const msk_skeleton *sk)
+{
+    size_t off;
+    return work_layout(sk, sizeof(body_state), sizeof(dn), &off);
+}
+
+static char *aligned_base(void *base) { return (char *)(((uintptr_t)base + 63) & ~(uintptr_t)63); }
 
 static void pass_work_map(const msk_skeleton *sk, void *base, pass_work *w)
 {
     const msk_skeleton_layout *L = &sk->L;
-    char *p = (char *)(((uintptr_t)base + 63) & ~(uintptr_t)63);
+    size_t off;
+    work_layout(sk, sizeof(body_state), sizeof(dn), &off);
+    char *p = aligned_base(base);
     w->body = (body_state *)p;
-    p += align64((size_t)L->nbody * sizeof(body_state));
-    dn *d = (dn *)p;
+    dn *d = (dn *)(p + off);
     w->S = d; d += 6 * L->ncoord;
     w->x = d; d += L->ncoord;
     w->xd = d; d += L->ncoord;
@@ -231,12 +249,13 @@ static void sphere_force(const msk_contact_params *P, double radius, const dn c[
     v3_cross_add(vp, w, pt);                       /* station velocity at pt */
     dn_neg(&vn, &vp[1]);
 
-    double k = 0.5 * pow(P->stiffness, 2.0 / 3.0);
+    double k = 0.5 * cbrt(P->stiffness * P->stiffness);  /* stiffness^(2/3) / 2 */
     double cf = P->constant_contact_force, c_hc = P->dissipation;
     dn_mul(&t, &d, &d);
     dn_add_const(&t, &t, cf);
     dn_sqrt(&t, &t);
-    dn_pow(&t, &t, 1.5);
+    dn_sqrt(&u, &t);
+    dn_mul(&t, &t, &u);                            /* (sqrt(d^2 + cf))^(3/2) */
     dn_scale(&fh, &t, (4.0 / 3.0) * k * sqrt(radius * k));
     dn_scale(&u, &d, P->hertz_smoothing);
     dn_tanh(&u, &u);
@@ -486,14 +505,15 @@ static void body_wrench(const msk_model *m, body_state *B)
 }
 
 /* Contact forces act on their bodies (W -= (p x F, F)) and sum per foot into
- * the outputs. */
-static void contact_wrenches(const msk_skeleton *sk, pass_work *w)
+ * the outputs; only spheres on bodies the pass moves (flags, skeleton_flags). */
+static void contact_wrenches(const msk_skeleton *sk, pass_work *w, const unsigned char *flags)
 {
     const msk_skeleton_layout *L = &sk->L;
     dn *grf = &w->out[L->grf], *grm = &w->out[L->grm];
     for (int e = 0; e < 12; e++) dn_const(&grf[e], 0.0);
     for (int i = 0; i < sk->contact.nsphere; i++) {
         const msk_contact_sphere *sph = &sk->contact.spheres[i];
+        if (!(skeleton_flags(flags, sph->body) & SKELETON_FORWARD)) continue;
         body_state *B = &w->body[sph->body];
         dn c[3], t[3], pt[3], F[3], M[3];
         rot_apply_const(t, B->R, B->phi, sph->loc);
@@ -507,40 +527,33 @@ static void contact_wrenches(const msk_skeleton *sk, pass_work *w)
     }
 }
 
-static void shape_bodies(const msk_skeleton *sk, pass_work *w)
-{
-    for (int b = 1; b < sk->L.nbody; b++) {
-        body_state *B = &w->body[b];
-        shape_body(sk->m, sk->rule, b, &w->s[3 * b], &B->mass, B->com, B->inertia);
-    }
-}
-
-static void seed(dn *o, double v, int dir, int dir0)
-{
-    dn_const(o, v);
-#if DN > 0
-    if (dir >= dir0 && dir < dir0 + DN) o->t[dir - dir0] = 1.0;
-#else
-    (void)dir; (void)dir0;
-#endif
-}
-
+/* Lane l of the pass differentiates along direction lane_dir[l] (-1: none;
+ * lane_dir NULL: values only). */
 static void seed_inputs(const msk_skeleton *sk, pass_work *w, const double *q, const double *qdot,
-                        const double *qddot, const double *factors, int dir0)
+                        const double *qddot, const double *factors, const int *lane_dir)
 {
     int nc = sk->L.ncoord;
     for (int k = 0; k < nc; k++) {
-        seed(&w->x[k], q[k], k, dir0);
-        seed(&w->xd[k], qdot[k], nc + k, dir0);
+        dn_const(&w->x[k], q[k]);
+        dn_const(&w->xd[k], qdot[k]);
         dn_const(&w->xdd[k], qddot[k]);
     }
     for (int e = 0; e < 3; e++) dn_const(&w->s[e], 1.0);
-    for (int b = 1; b < sk->L.nbody; b++)
-        for (int e = 0; e < 3; e++)
-            seed(&w->s[3 * b + e], factors[3 * b + e], 2 * nc + 3 * (b - 1) + e, dir0);
+    for (int i = 3; i < 3 * sk->L.nbody; i++) dn_const(&w->s[i], factors[i]);
+#if DN > 0
+    for (int l = 0; lane_dir && l < DN; l++) {
+        int d = lane_dir[l];
+        if (d < 0) continue;
+        dn *x = d < nc ? &w->x[d] : d < 2 * nc ? &w->xd[d - nc] : &w->s[3 + d - 2 * nc];
+        x->t[l] = 1.0;
+    }
+#else
+    (void)lane_dir;
+#endif
 }
 
-/* height at q = 0 (spec 1.1): kinematics only, before the main pass. */
+/* height at q = 0 (spec 1.1): kinematics of the joints above humerus_r and
+ * toes_r only, before the main pass. */
 static void height_pass(const msk_skeleton *sk, pass_work *w, dn *height)
 {
     const msk_model *m = sk->m;
@@ -556,61 +569,143 @@ static void height_pass(const msk_skeleton *sk, pass_work *w, dn *height)
     }
     apply_couplers(m, w);
     ground_state(w);
-    for (int o = 0; o < m->njoint; o++) joint_pass(sk, w, m->joint_order[o], 0);
+    for (int i = 0; i < sk->nheight_joint; i++) joint_pass(sk, w, sk->height_joints[i], 0);
     dn_sub(height, &w->body[sk->height_top].p[1], &w->body[sk->height_bottom].p[1]);
     dn_scale(height, height, 1.30);
 }
 
-static void main_pass(const msk_skeleton *sk, pass_work *w)
+#if DN > 0
+/* The value pass's work seen from the derivative pass (same layout with
+ * doubles): values of bodies the chunk does not move. */
+typedef struct body_values {
+    double R[9];
+    BODY_STATE_FIELDS(double)
+} body_values;
+
+typedef struct value_view {
+    const body_values *body;
+    const double *S;
+} value_view;
+
+static void value_view_map(const msk_skeleton *sk, const void *base, value_view *v)
+{
+    size_t off;
+    work_layout(sk, sizeof(body_values), sizeof(double), &off);
+    const char *p = aligned_base((void *)base);
+    v->body = (const body_values *)p;
+    v->S = (const double *)(p + off);
+}
+
+/* A body the chunk does not move: zero wrench tangent (its subtree's
+ * tangents collect there); for a parent of moved bodies also its pose and
+ * motion (values, zero tangents), which they build on. */
+static void import_unmoved(body_state *B, const body_values *v, int flags)
+{
+    for (int e = 0; e < 6; e++) dn_const(&B->W[e], 0.0);
+    if (!(flags & SKELETON_BOUNDARY)) return;
+    memcpy(B->R, v->R, sizeof B->R);
+    for (int e = 0; e < 3; e++) {
+        dn_const(&B->phi[e], 0.0);
+        dn_const(&B->p[e], v->p[e]);
+    }
+    for (int e = 0; e < 6; e++) {
+        dn_const(&B->V[e], v->V[e]);
+        dn_const(&B->A[e], v->A[e]);
+    }
+}
+#endif
+
+/* tau_k = S_k . W_joint of coordinate k; for a joint the chunk does not move
+ * only W carries tangents (S from the value pass). */
+static void coordinate_force(const pass_work *w, const body_state *C, int k, int flags, const double *S_value,
+                             dn *tau)
+{
+    const dn *S = &w->S[6 * k];
+    if (flags & SKELETON_FORWARD) {
+        dn t;
+        v3_dot(tau, S, C->W);
+        v3_dot(&t, S + 3, C->W + 3);
+        dn_add(tau, tau, &t);
+        return;
+    }
+    dn_const(tau, 0.0);
+    if (flags & SKELETON_TOUCHED)
+        for (int e = 0; e < 6; e++) dn_tan_axpy(tau, S_value[6 * k + e], &C->W[e]);
+}
+
+/* The inverse dynamics; flags (NULL: every body) and values (the value
+ * pass's work, derivative chunks only) restrict the work to the bodies a
+ * chunk's directions move. */
+static void main_pass(const msk_skeleton *sk, pass_work *w, const unsigned char *flags, const void *values)
 {
     const msk_model *m = sk->m;
     const msk_skeleton_layout *L = &sk->L;
+    const double *S_value = NULL;
+#if DN > 0
+    value_view vv = {0};
+    if (values) {
+        value_view_map(sk, values, &vv);
+        S_value = vv.S;
+    }
+#else
+    (void)values;
+#endif
     apply_couplers(m, w);
     ground_state(w);
-    for (int o = 0; o < m->njoint; o++) joint_pass(sk, w, m->joint_order[o], 1);
-    shape_bodies(sk, w);
+    for (int o = 0; o < m->njoint; o++) {
+        int ji = m->joint_order[o], c = m->joints[ji].child_body, f = skeleton_flags(flags, c);
+        if (f & SKELETON_FORWARD) joint_pass(sk, w, ji, 1);
+#if DN > 0
+        else if ((f & SKELETON_TOUCHED) && values) import_unmoved(&w->body[c], &vv.body[c], f);
+#endif
+    }
     dn_const(&w->out[L->body_mass], 0.0);
     for (int b = 1; b < L->nbody; b++) {
-        body_wrench(m, &w->body[b]);
-        dn_add(&w->out[L->body_mass], &w->out[L->body_mass], &w->body[b].mass);
-        v3_copy(&w->out[L->origin + 3 * (b - 1)], w->body[b].p);
+        body_state *B = &w->body[b];
+        dn *origin = &w->out[L->origin + 3 * (b - 1)];
+        if (!(skeleton_flags(flags, b) & SKELETON_FORWARD)) {
+            for (int e = 0; e < 3; e++) dn_const(&origin[e], 0.0);
+            continue;
+        }
+        shape_body(m, sk->rule, b, &w->s[3 * b], &B->mass, B->com, B->inertia);
+        body_wrench(m, B);
+        dn_add(&w->out[L->body_mass], &w->out[L->body_mass], &B->mass);
+        v3_copy(origin, B->p);
     }
-    contact_wrenches(sk, w);
+    contact_wrenches(sk, w, flags);
     for (int o = m->njoint - 1; o >= 0; o--) {
         const msk_joint *jt = &m->joints[m->joint_order[o]];
         body_state *C = &w->body[jt->child_body];
-        for (int c = 0; c < jt->ncoord; c++) {
-            int k = jt->coord_adr + c;
-            const dn *S = &w->S[6 * k];
-            dn t;
-            v3_dot(&w->out[L->tau + k], S, C->W);
-            v3_dot(&t, S + 3, C->W + 3);
-            dn_add(&w->out[L->tau + k], &w->out[L->tau + k], &t);
-        }
-        if (jt->parent_body > 0)
+        int f = skeleton_flags(flags, jt->child_body);
+        for (int c = 0; c < jt->ncoord; c++)
+            coordinate_force(w, C, jt->coord_adr + c, f, S_value, &w->out[L->tau + jt->coord_adr + c]);
+        if (jt->parent_body > 0 && (f & SKELETON_TOUCHED))
             for (int e = 0; e < 6; e++)
                 dn_add(&w->body[jt->parent_body].W[e], &w->body[jt->parent_body].W[e], &C->W[e]);
     }
 }
 
-static void run_passes(const msk_skeleton *sk, pass_work *w, const double *q, const double *qdot,
-                       const double *qddot, const double *factors, int dir0)
-{
-    dn height;
-    seed_inputs(sk, w, q, qdot, qddot, factors, dir0);
-    height_pass(sk, w, &height);
-    seed_inputs(sk, w, q, qdot, qddot, factors, dir0);
-    main_pass(sk, w);
-    w->out[sk->L.height] = height;
-}
-
 #if DN == 0
-void skeleton_eval_value(const msk_skeleton *sk, void *work, const double *q, const double *qdot,
-                         const double *qddot, const double *factors, double *out)
+void skeleton_eval_value(const msk_skeleton *sk, void *work, skeleton_height_cache *cache, const double *q,
+                         const double *qdot, const double *qddot, const double *factors, double *out)
 {
     pass_work w;
+    dn height;
+    size_t nf = 3 * (size_t)sk->L.nbody;
     pass_work_map(sk, work, &w);
-    run_passes(sk, &w, q, qdot, qddot, factors, 0);
+    /* The height depends on the factors alone: reuse it for the same bytes. */
+    if (cache->valid && !memcmp(cache->factors, factors, nf * sizeof *factors)) {
+        dn_const(&height, cache->height);
+    } else {
+        seed_inputs(sk, &w, q, qdot, qddot, factors, NULL);
+        height_pass(sk, &w, &height);
+        memcpy(cache->factors, factors, nf * sizeof *factors);
+        cache->height = height.v;
+        cache->valid = 1;
+    }
+    seed_inputs(sk, &w, q, qdot, qddot, factors, NULL);
+    main_pass(sk, &w, NULL, NULL);
+    w.out[sk->L.height] = height;
     if (out)
         for (int i = 0; i < sk->L.noutput; i++) out[i] = w.out[i].v;
 }
@@ -637,14 +732,16 @@ static void inertia_times(const body_state *B, const double a[6], double W[6])
     }
 }
 
-/* d V_b / d qd_l: S_l where l moves b, plus slope S_d for a coupler's
- * dependent d that moves b (l its independent); 0 for dependents. */
+/* d V_b / d qd_l for a coordinate l that moves b: S_l, plus slope S_d for a
+ * coupler's dependent d that moves b (l its independent); 0 for dependents.
+ * (A coupler's independent that moves only the dependent's bodies is listed
+ * with them: body_coords.) */
 static int body_speed_twist(const msk_skeleton *sk, const pass_work *w, int b, int l, double S[6])
 {
     const msk_model *m = sk->m;
     int any = 0;
     for (int e = 0; e < 6; e++) S[e] = 0.0;
-    if (msk_model_coupler_of(m, l) >= 0) return 0;
+    if (m->ncoupler && msk_model_coupler_of(m, l) >= 0) return 0;
     if (m->body_coord[b * m->ncoord + l]) {
         for (int e = 0; e < 6; e++) S[e] = w->S[6 * l + e].v;
         any = 1;
@@ -660,30 +757,114 @@ static int body_speed_twist(const msk_skeleton *sk, const pass_work *w, int b, i
     return any;
 }
 
-void skeleton_mass_columns(const msk_skeleton *sk, void *work, double *jac, int stride, int col0)
+/* Spatial inertia about the ground origin, in ground: mass, first moment
+ * h = m c and rotational inertia J = I_c + m ((c.c) 1 - c c^T), so that a
+ * twist rate a gives n = J al + h x a0, f = m a0 + al x h. Sums over bodies
+ * are the composite inertias. */
+typedef struct spatial_inertia {
+    double m, h[3], J[9];
+} spatial_inertia;
+
+static void body_spatial_inertia(const body_state *B, spatial_inertia *I)
+{
+    static const int sym[3][3] = {{0, 3, 4}, {3, 1, 5}, {4, 5, 2}};
+    double c[3], RI[9], cc;
+    for (int e = 0; e < 3; e++) c[e] = B->cg[e].v;
+    cc = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
+    I->m = B->mass.v;
+    for (int e = 0; e < 3; e++) I->h[e] = I->m * c[e];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            RI[3 * i + j] = B->R[3 * i] * B->inertia[sym[0][j]].v + B->R[3 * i + 1] * B->inertia[sym[1][j]].v +
+                            B->R[3 * i + 2] * B->inertia[sym[2][j]].v;
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+            double v = RI[3 * i] * B->R[3 * j] + RI[3 * i + 1] * B->R[3 * j + 1] + RI[3 * i + 2] * B->R[3 * j + 2];
+            I->J[3 * i + j] = v + I->m * ((i == j ? cc : 0.0) - c[i] * c[j]);
+        }
+}
+
+static void spatial_inertia_times(const spatial_inertia *I, const double a[6], double W[6])
+{
+    for (int e = 0; e < 3; e++) {
+        int e1 = (e + 1) % 3, e2 = (e + 2) % 3;
+        W[e] = I->J[3 * e] * a[0] + I->J[3 * e + 1] * a[1] + I->J[3 * e + 2] * a[2] + I->h[e1] * a[3 + e2] -
+               I->h[e2] * a[3 + e1];
+        W[3 + e] = I->m * a[3 + e] + a[e1] * I->h[e2] - a[e2] * I->h[e1];
+    }
+}
+
+/* Without couplers (composite rigid bodies): M_kl = S_k . Ic(child of l's
+ * joint) S_l for every k that moves that child, and M_lk = M_kl. */
+static void mass_columns_composite(const msk_skeleton *sk, const pass_work *w, spatial_inertia *Ic, double *jac,
+                                   int stride, int col0)
 {
     const msk_model *m = sk->m;
+    const msk_skeleton_layout *L = &sk->L;
+    for (int b = 1; b < L->nbody; b++) body_spatial_inertia(&w->body[b], &Ic[b]);
+    for (int o = m->njoint - 1; o >= 0; o--) {
+        const msk_joint *jt = &m->joints[m->joint_order[o]];
+        if (jt->parent_body <= 0) continue;
+        spatial_inertia *P = &Ic[jt->parent_body];
+        const spatial_inertia *C = &Ic[jt->child_body];
+        P->m += C->m;
+        for (int e = 0; e < 3; e++) P->h[e] += C->h[e];
+        for (int e = 0; e < 9; e++) P->J[e] += C->J[e];
+    }
+    for (int l = 0; l < L->ncoord; l++) {
+        int b = m->joints[m->coords[l].joint].child_body;
+        double S[6], F[6];
+        for (int e = 0; e < 6; e++) S[e] = w->S[6 * l + e].v;
+        spatial_inertia_times(&Ic[b], S, F);
+        const int *moving = sk->body_coords + sk->body_coord_adr[b];
+        int n = sk->body_coord_adr[b + 1] - sk->body_coord_adr[b];
+        for (int ik = 0; ik < n; ik++) {
+            int k = moving[ik];
+            double dot = 0.0;
+            for (int e = 0; e < 6; e++) dot += w->S[6 * k + e].v * F[e];
+            jac[(size_t)(L->tau + k) * stride + col0 + l] = dot;
+            jac[(size_t)(L->tau + l) * stride + col0 + k] = dot;
+        }
+    }
+}
+
+/* With couplers: tau_k gets S_k . I_b (d V_b / d qd_l) from every body b
+ * that k moves (the dependents' twists tie bodies of other branches). */
+static void mass_columns_general(const msk_skeleton *sk, const pass_work *w, double *jac, int stride, int col0)
+{
+    const msk_skeleton_layout *L = &sk->L;
+    for (int b = 1; b < L->nbody; b++) {
+        const body_state *B = &w->body[b];
+        const int *moving = sk->body_coords + sk->body_coord_adr[b];
+        int n = sk->body_coord_adr[b + 1] - sk->body_coord_adr[b];
+        for (int il = 0; il < n; il++) {
+            int l = moving[il];
+            double S[6], F[6];
+            if (!body_speed_twist(sk, w, b, l, S)) continue;
+            inertia_times(B, S, F);
+            for (int ik = 0; ik < n; ik++) {
+                if (!sk->m->body_coord[b * L->ncoord + moving[ik]]) continue;
+                const dn *Sk = &w->S[6 * moving[ik]];
+                double dot = 0.0;
+                for (int e = 0; e < 6; e++) dot += Sk[e].v * F[e];
+                jac[(size_t)(L->tau + moving[ik]) * stride + col0 + l] += dot;
+            }
+        }
+    }
+}
+
+void skeleton_mass_columns(const msk_skeleton *sk, void *work, void *scratch, double *jac, int stride, int col0)
+{
     const msk_skeleton_layout *L = &sk->L;
     pass_work w;
     pass_work_map(sk, work, &w);
     for (int k = 0; k < L->ncoord; k++)
         for (int l = 0; l < L->ncoord; l++) jac[(size_t)(L->tau + k) * stride + col0 + l] = 0.0;
-    for (int b = 1; b < L->nbody; b++) {
-        const body_state *B = &w.body[b];
-        for (int l = 0; l < L->ncoord; l++) {
-            double S[6], F[6];
-            if (!body_speed_twist(sk, &w, b, l, S)) continue;
-            inertia_times(B, S, F);
-            for (int k = 0; k < L->ncoord; k++) {
-                if (!m->body_coord[b * m->ncoord + k]) continue;
-                const dn *Sk = &w.S[6 * k];
-                double dot = 0.0;
-                for (int e = 0; e < 6; e++) dot += Sk[e].v * F[e];
-                jac[(size_t)(L->tau + k) * stride + col0 + l] += dot;
-            }
-        }
-    }
+    if (sk->m->ncoupler) mass_columns_general(sk, &w, jac, stride, col0);
+    else mass_columns_composite(sk, &w, scratch, jac, stride, col0);
 }
+
+size_t skeleton_mass_scratch_size(const msk_skeleton *sk) { return sizeof(spatial_inertia) * (size_t)sk->L.nbody; }
 
 void skeleton_shape_body_value(const msk_model *m, msk_shape_rule rule, int b, const double s[3],
                                double *mass, double com[3], double inertia[6])
@@ -711,16 +892,25 @@ void skeleton_contact_force_value(const msk_contact_params *p, double radius, co
     }
 }
 #else
-void skeleton_eval_tangent(const msk_skeleton *sk, void *work, const double *q, const double *qdot,
-                           const double *qddot, const double *factors, int dir0, double *jac)
+void skeleton_eval_tangent(const msk_skeleton *sk, void *work, const void *value_work, const double *q,
+                           const double *qdot, const double *qddot, const double *factors, int chunk,
+                           double *jac)
 {
     pass_work w;
+    dn height;
+    const int *lane_dir = sk->chunk_dir + (size_t)chunk * DN;
+    const unsigned char *flags = sk->chunk_flags ? sk->chunk_flags + (size_t)chunk * sk->L.nbody : NULL;
     pass_work_map(sk, work, &w);
-    run_passes(sk, &w, q, qdot, qddot, factors, dir0);
-    int n = sk->ndir - dir0 < DN ? sk->ndir - dir0 : DN;
+    seed_inputs(sk, &w, q, qdot, qddot, factors, lane_dir);
+    if (sk->chunk_height[chunk]) height_pass(sk, &w, &height);
+    else dn_const(&height, 0.0);
+    seed_inputs(sk, &w, q, qdot, qddot, factors, lane_dir);
+    main_pass(sk, &w, flags, flags ? value_work : NULL);
+    w.out[sk->L.height] = height;
     for (int i = 0; i < sk->L.noutput; i++) {
         double *row = jac + (size_t)i * sk->L.ninput;
-        for (int j = 0; j < n; j++) row[skeleton_direction_column(sk, dir0 + j)] = w.out[i].t[j];
+        for (int l = 0; l < DN; l++)
+            if (lane_dir[l] >= 0) row[skeleton_direction_column(sk, lane_dir[l])] = w.out[i].t[l];
     }
 }
 #endif

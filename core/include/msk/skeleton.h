@@ -73,7 +73,7 @@ const char *msk_shape_rule_name(msk_shape_rule rule);
 void msk_shape_body(const msk_model *m, msk_shape_rule rule, int b, const double s[3],
                     double *mass, double com[3], double inertia[6]);
 
-#define MSK_SKELETON_CHUNK 64
+#define MSK_SKELETON_CHUNK 32
 
 typedef struct msk_skeleton msk_skeleton;
 typedef struct msk_skeleton_data msk_skeleton_data;

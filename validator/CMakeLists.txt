@@ -27,18 +27,15 @@ set_target_properties(validator_core PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQ
 target_link_libraries(validator_core PUBLIC msk PRIVATE SimTKsimbody SimTKmath SimTKcommon)
 
 # validator_audit also holds the dynamic audit (dynamics.c, issue 5): De Groote
-# 2016 muscle-tendon dynamics along the motions, integrated with CVODES
-# (SUNDIALS 6: BDF, banded direct linear solver), and its plots through
-# libmskplot (so users of validator_audit link with the C++ driver).
-find_package(SUNDIALS 6 REQUIRED CONFIG)
+# 2016 muscle-tendon dynamics along the motions, integrated with core's CVODES
+# wrapper (msk/ode.h: BDF, banded direct linear solver; libmsk links
+# SUNDIALS), and its plots through libmskplot (so users of validator_audit
+# link with the C++ driver).
 target_sources(validator_audit PRIVATE dynamics.c)
-target_link_libraries(validator_audit PUBLIC mskplot
-                      PRIVATE SUNDIALS::cvodes_shared SUNDIALS::nvecserial_shared
-                              SUNDIALS::sunmatrixband_shared SUNDIALS::sunlinsolband_shared)
+target_link_libraries(validator_audit PUBLIC mskplot)
 
 # validator_audit also holds the skeleton audit (skeleton.c, issue 5 part 2):
 # forward dynamics of the Simbody skeleton (validator_core) with the muscles,
-# CVODES BDF with a dense direct solver.
+# msk/ode.h with a dense direct solver.
 target_sources(validator_audit PRIVATE skeleton.c)
-target_link_libraries(validator_audit PUBLIC validator_core
-                      PRIVATE SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared)
+target_link_libraries(validator_audit PUBLIC validator_core)

@@ -10,13 +10,8 @@
 #include <string.h>
 #include <time.h>
 
-#include <cvodes/cvodes.h>
-#include <nvector/nvector_serial.h>
-#include <sundials/sundials_context.h>
-#include <sunlinsol/sunlinsol_band.h>
-#include <sunmatrix/sunmatrix_band.h>
-
 #include "dynamics.h"
+#include "msk/excitation.h"
 #include "msk/json.h"
 #include "msk/kinematics.h"
 #include "msk/path.h"
@@ -27,29 +22,16 @@
 
 #define MAX_MUSCLE_COORD MSK_MLP_MAX_IN
 
-void dynamics_collect_stats(void *mem, dynamics_solver_stats *st)
+void dynamics_collect_stats(const msk_ode *ode, dynamics_solver_stats *st)
 {
-    long v;
-    CVodeGetNumSteps(mem, &v), st->steps = v;
-    CVodeGetNumRhsEvals(mem, &v), st->rhs = v;
-    if (CVodeGetNumLinRhsEvals(mem, &v) == CV_SUCCESS) st->rhs += v;
-    CVodeGetNumJacEvals(mem, &v), st->jac = v;
-    CVodeGetNumLinSolvSetups(mem, &v), st->lin_setups = v;
-    CVodeGetNumErrTestFails(mem, &v), st->err_fails = v;
-    CVodeGetNumNonlinSolvConvFails(mem, &v), st->conv_fails = v;
-}
-
-int dynamics_read_muscle_parameters(const char *tsv, const msk_model *g, double *sigma, const char *what,
-                                    msk_error *err)
-{
-    unsigned char *defaulted = malloc((size_t)g->nmuscle + 1);
-    if (!defaulted) return msk_error_set(err, "out of memory");
-    int status = msk_muscle_read_parameters(tsv, g, sigma, NULL, defaulted, err);
-    char note[2048];
-    if (!status && msk_muscle_defaults_note(g, defaulted, tsv, note, sizeof note))
-        fprintf(stderr, "validator: %s: warning: %s\n", what, note);
-    free(defaulted);
-    return status;
+    msk_ode_stats s;
+    msk_ode_get_stats(ode, &s);
+    st->steps = s.steps;
+    st->rhs = s.rhs;
+    st->jac = s.jac;
+    st->lin_setups = s.lin_setups;
+    st->err_fails = s.err_fails;
+    st->conv_fails = s.conv_fails;
 }
 
 static double now_seconds(void)
@@ -99,6 +81,25 @@ int dynamics_network_load(const msk_model *m, int muscle, const char *dir, dynam
     return 1;
 }
 
+double dynamics_muscle_geometry(const msk_model *m, const msk_data *d, const dynamics_network *nw,
+                                const double *factors, const double *q, const double *qdot, int muscle, double *R,
+                                double *v_mt)
+{
+    const msk_muscle *mu = &m->muscles[muscle];
+    if (!nw) {
+        for (int j = 0; j < mu->ncoord; j++) R[j] = d->moment_arm[mu->coord_adr + j];
+        *v_mt = msk_path_velocity(m, d, muscle);
+        return d->length[muscle];
+    }
+    double x[MSK_MLP_MAX_IN];
+    msk_weights_gather(nw->source, nw->net->nin, factors, q, x);
+    double l_mt = msk_mlp_geometry(nw->net, x, R, NULL, NULL, NULL);
+    double v = 0;
+    for (int j = 0; j < mu->ncoord; j++) v -= R[j] * qdot[m->muscle_coords[mu->coord_adr + j]];
+    *v_mt = v;
+    return l_mt;
+}
+
 int dynamics_network_outside(const dynamics_network *n, const double *factors, const double *q)
 {
     double x[MSK_MLP_MAX_IN];
@@ -129,7 +130,6 @@ typedef struct integ {
     double *l, *v, *e;        /* per muscle at t_cached                    */
     double *R;                /* n x MAX_MUSCLE_COORD                      */
     int *coord_pos;           /* model coordinate -> index in p->coords    */
-    char solver_message[512];
 } integ;
 
 /* Geometry and excitations at t (cached: Newton iterations reuse them). */
@@ -153,21 +153,9 @@ static void geometry_at(integ *g, double t)
     }
     for (int i = 0; i < g->n; i++) {
         int mi = p->muscles[i];
-        const msk_muscle *mu = &m->muscles[mi];
         double *R = g->R + (size_t)i * MAX_MUSCLE_COORD;
-        if (!p->networks) {
-            g->l[i] = g->d->length[mi];
-            for (int j = 0; j < mu->ncoord; j++) R[j] = g->d->moment_arm[mu->coord_adr + j];
-            g->v[i] = msk_path_velocity(m, g->d, mi);
-        } else {
-            const dynamics_network *nw = &p->networks[i];
-            double x[MSK_MLP_MAX_IN];
-            msk_weights_gather(nw->source, nw->net->nin, p->factors, g->q, x);
-            g->l[i] = msk_mlp_geometry(nw->net, x, R, NULL, NULL, NULL);
-            double v = 0;
-            for (int j = 0; j < mu->ncoord; j++) v -= R[j] * g->qdot[m->muscle_coords[mu->coord_adr + j]];
-            g->v[i] = v;
-        }
+        const dynamics_network *nw = p->networks ? &p->networks[i] : NULL;
+        g->l[i] = dynamics_muscle_geometry(m, g->d, nw, p->factors, g->q, g->qdot, mi, R, &g->v[i]);
         double e = p->excitation(p->excitation_user, mi, t);
         g->e[i] = e < 0 ? 0 : (e > 1 ? 1 : e);
     }
@@ -175,12 +163,10 @@ static void geometry_at(integ *g, double t)
     g->cached = 1;
 }
 
-static int rhs(sunrealtype t, N_Vector y, N_Vector ydot, void *user)
+static int rhs(double t, const double *Y, double *D, void *user)
 {
     integ *g = user;
     geometry_at(g, t);
-    const double *Y = N_VGetArrayPointer(y);
-    double *D = N_VGetArrayPointer(ydot);
     for (int i = 0; i < g->n; i++) {
         double a = Y[2 * i], ft = Y[2 * i + 1];
         D[2 * i] = msk_muscle_activation_rate(g->e[i], a);
@@ -192,14 +178,10 @@ static int rhs(sunrealtype t, N_Vector y, N_Vector ydot, void *user)
 
 /* Each muscle's 2 x 2 block [da'/da 0; dF'/da dF'/dF] by forward
  * differences from fy (the kinematics depend on t only). */
-static int jacobian(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix J, void *user, N_Vector t1, N_Vector t2,
-                    N_Vector t3)
+static int jacobian(double t, const double *Y, const double *F, msk_ode_matrix *J, void *user)
 {
-    (void)t1, (void)t2, (void)t3;
     integ *g = user;
     geometry_at(g, t);
-    const double *Y = N_VGetArrayPointer(y), *F = N_VGetArrayPointer(fy);
-    SUNMatZero(J);
     const double s = sqrt(DBL_EPSILON);
     for (int i = 0; i < g->n; i++) {
         const msk_muscle_params *pp = &g->p->params[i];
@@ -209,17 +191,11 @@ static int jacobian(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix J, void *u
         double dfa = (msk_muscle_tendon_force_rate(pp, a + ha, ft, g->l[i], g->v[i], NULL) - F[2 * i + 1]) / ha;
         double dff = (msk_muscle_tendon_force_rate(pp, a, ft + hf, g->l[i], g->v[i], NULL) - F[2 * i + 1]) / hf;
         if (!isfinite(da) || !isfinite(dfa) || !isfinite(dff)) return 1;
-        SM_ELEMENT_B(J, 2 * i, 2 * i) = da;
-        SM_ELEMENT_B(J, 2 * i + 1, 2 * i) = dfa;
-        SM_ELEMENT_B(J, 2 * i + 1, 2 * i + 1) = dff;
+        msk_ode_matrix_set(J, 2 * i, 2 * i, da);
+        msk_ode_matrix_set(J, 2 * i + 1, 2 * i, dfa);
+        msk_ode_matrix_set(J, 2 * i + 1, 2 * i + 1, dff);
     }
     return 0;
-}
-
-static void error_handler(int code, const char *module, const char *function, char *msg, void *user)
-{
-    integ *g = user;
-    snprintf(g->solver_message, sizeof g->solver_message, "%s %s (%d): %s", module, function, code, msg);
 }
 
 void dynamics_trace_free(dynamics_trace *t)
@@ -294,6 +270,7 @@ int dynamics_integrate(const dynamics_problem *p, dynamics_trace *o, msk_error *
     g.e = calloc((size_t)n, sizeof *g.e);
     g.R = calloc((size_t)n * MAX_MUSCLE_COORD, sizeof *g.R);
     g.coord_pos = malloc(sizeof *g.coord_pos * (size_t)m->ncoord);
+    double *Y = malloc(sizeof *Y * 2 * (size_t)n); /* the initial state */
     o->nsample = ns;
     o->nmuscle = n;
     o->ncoord = p->ncoord;
@@ -307,13 +284,9 @@ int dynamics_integrate(const dynamics_problem *p, dynamics_trace *o, msk_error *
     o->moment = calloc((size_t)ns * (p->ncoord > 0 ? p->ncoord : 1), sizeof *o->moment);
     o->guarded = calloc((size_t)n, sizeof *o->guarded);
 
-    SUNContext ctx = NULL;
-    N_Vector y = NULL;
-    SUNMatrix A = NULL;
-    SUNLinearSolver LS = NULL;
-    void *mem = NULL;
+    msk_ode *ode = NULL;
     int status = MSK_FAIL;
-    if ((!p->networks && !g.d) || !g.q || !g.qdot || !g.l || !g.v || !g.e || !g.R || !g.coord_pos || !o->time ||
+    if ((!p->networks && !g.d) || !g.q || !g.qdot || !g.l || !g.v || !g.e || !g.R || !g.coord_pos || !Y || !o->time ||
         !o->a || !o->ft || !o->force || !o->l_mt || !o->v_mt || !o->moment || !o->guarded) {
         msk_error_set(err, "dynamics: out of memory");
         goto done;
@@ -321,11 +294,6 @@ int dynamics_integrate(const dynamics_problem *p, dynamics_trace *o, msk_error *
     for (int k = 0; k < m->ncoord; k++) g.coord_pos[k] = -1;
     for (int c = 0; c < p->ncoord; c++) g.coord_pos[p->coords[c]] = c;
 
-    if (SUNContext_Create(NULL, &ctx) || !(y = N_VNew_Serial(2 * n, ctx))) {
-        msk_error_set(err, "dynamics: SUNDIALS context or vector");
-        goto done;
-    }
-    double *Y = N_VGetArrayPointer(y);
     geometry_at(&g, p->t0);
     for (int i = 0; i < n; i++) {
         double a = p->a0 ? p->a0[i] : g.e[i];
@@ -334,38 +302,34 @@ int dynamics_integrate(const dynamics_problem *p, dynamics_trace *o, msk_error *
     }
     record(&g, o, 0, p->t0, Y);
 
-    mem = CVodeCreate(CV_BDF, ctx);
-    A = SUNBandMatrix(2 * n, 1, 1, ctx);
-    LS = A ? SUNLinSol_Band(y, A, ctx) : NULL;
-    if (!mem || !A || !LS || CVodeSetErrHandlerFn(mem, error_handler, &g) || CVodeInit(mem, rhs, p->t0, y) ||
-        CVodeSetUserData(mem, &g) || CVodeSStolerances(mem, rtol, atol) || CVodeSetLinearSolver(mem, LS, A) ||
-        CVodeSetJacFn(mem, jacobian) || CVodeSetMaxNumSteps(mem, 1000000) || CVodeSetMaxStep(mem, hmax) ||
-        CVodeSetStopTime(mem, p->t1)) {
-        msk_error_set(err, "dynamics: CVODES set-up failed%s%s", g.solver_message[0] ? ": " : "", g.solver_message);
+    /* The states are (a, F~T) per muscle: a 2 x 2 block each, band 1 / 1. */
+    msk_ode_options opt;
+    msk_ode_options_default(&opt);
+    opt.linear_solver = MSK_ODE_BAND;
+    opt.lower = opt.upper = 1;
+    opt.rtol = rtol;
+    opt.atol = atol;
+    opt.max_step = hmax;
+    opt.t_stop = p->t1;
+    opt.jacobian = jacobian;
+    if (!(ode = msk_ode_create(2 * n, p->t0, Y, rhs, &g, &opt, err))) {
+        msk_error_prefix(err, "dynamics: ");
         goto done;
     }
     for (int k = 1; k < ns; k++) {
         double tk = k == ns - 1 ? p->t1 : p->t0 + (p->t1 - p->t0) * k / (ns - 1);
-        sunrealtype tret;
-        int flag = CVode(mem, tk, y, &tret, CV_NORMAL);
-        if (flag < 0) {
-            char *name = CVodeGetReturnFlagName(flag);
-            msk_error_set(err, "dynamics: CVODES failed at t = %.6g s: %s%s%s", (double)tret, name ? name : "?",
-                          g.solver_message[0] ? ": " : "", g.solver_message);
-            free(name);
+        if (msk_ode_advance(ode, tk, NULL, err)) {
+            msk_error_prefix(err, "dynamics: ");
             goto done;
         }
-        record(&g, o, k, tk, Y);
+        record(&g, o, k, tk, msk_ode_state(ode));
     }
-    dynamics_collect_stats(mem, &o->stats);
+    dynamics_collect_stats(ode, &o->stats);
     status = MSK_OK;
 done:
     o->stats.seconds = now_seconds() - t_start;
-    if (mem) CVodeFree(&mem);
-    if (LS) SUNLinSolFree(LS);
-    if (A) SUNMatDestroy(A);
-    if (y) N_VDestroy(y);
-    if (ctx) SUNContext_Free(&ctx);
+    msk_ode_destroy(ode);
+    free(Y);
     msk_data_destroy(g.d);
     free(g.q);
     free(g.qdot);
@@ -404,29 +368,8 @@ typedef struct excitation_map {
 static double excitation_from_sprint(void *user, int muscle, double t)
 {
     const excitation_map *x = user;
-    if (x->column[muscle] < 0) return DYNAMICS_DEFAULT_EXCITATION;
     double tau = x->t0 + (t - x->motion_t0) * x->scale;
-    return msk_motion_eval(x->sprint, x->column[muscle], tau, NULL, NULL);
-}
-
-int dynamics_excitation_columns(const msk_motion *sprint, const msk_model *g, int *column, const char *what)
-{
-    char list[2048];
-    size_t used = 0;
-    int missing = 0;
-    list[0] = '\0';
-    for (int i = 0; i < g->nmuscle; i++) {
-        char col[256];
-        snprintf(col, sizeof col, "%s/activation", MSK_NAME(g, g->muscles[i].name));
-        if ((column[i] = msk_motion_column(sprint, col)) >= 0) continue;
-        if (used < sizeof list)
-            used += (size_t)snprintf(list + used, sizeof list - used, "%s%s", missing ? ", " : "", MSK_NAME(g, g->muscles[i].name));
-        missing++;
-    }
-    if (missing)
-        fprintf(stderr, "validator: %s: warning: %d muscles have no excitation in the sprint motion and take %g: %s\n",
-                what, missing, DYNAMICS_DEFAULT_EXCITATION, list);
-    return missing;
+    return msk_excitation_eval(x->sprint, x->column[muscle], tau);
 }
 
 static void model_factors(const msk_model *g, int t, uint64_t seed, double *f)
@@ -558,7 +501,7 @@ int dynamics_kinematic_config(const msk_model *g, const char *weights_dir, const
         goto done;
     }
     for (int i = 0; i < nf; i++) ones[i] = 1.0;
-    if (dynamics_read_muscle_parameters(tsv, g, sigma, "dynamic audit", err)) goto done;
+    if (msk_muscle_read_sigma(tsv, g, sigma, "validator: dynamic audit", err)) goto done;
     /* Motions: both are needed for the excitations (sprint = second). */
     for (int k = 0; k < DYNAMICS_NMOTION; k++) {
         if (!(motions[k] = msk_motion_read(motion_paths[k], g, err))) goto done;
@@ -567,7 +510,7 @@ int dynamics_kinematic_config(const msk_model *g, const char *weights_dir, const
         r->motion_duration[k] = msk_motion_duration(motions[k]);
     }
     const msk_motion *sprint = motions[1];
-    dynamics_excitation_columns(sprint, g, column, "dynamic audit");
+    msk_excitation_columns(sprint, g, column, "validator: dynamic audit");
     for (int i = 0; i < nm; i++) msk_muscle_params_from_model(g, i, &base[i]);
     /* Networks, the compared muscles and their coordinates. */
     unsigned char *coord_used = calloc((size_t)g->ncoord, 1);

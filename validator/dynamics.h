@@ -5,17 +5,18 @@
  * factor U(0.8, 1.2), Philox stream DYNAMICS_STREAM_MODEL of the seed), both
  * motions of ../shared/motions are played (their C2 splines give q and qdot)
  * and the De Groote 2016 states (a, F~T) of the muscles are integrated
- * (msk/muscle.h; CVODES BDF, Newton with a banded direct solver on the
- * 2 x 2 lower-triangular block of each muscle, analytic sparsity and a
- * per-muscle difference Jacobian). Twice: l_mt, v_mt = -R^T qdot and R from
+ * (msk/muscle.h; CVODES through msk/ode.h: BDF, Newton with a banded
+ * direct solver on the 2 x 2 lower-triangular block of each muscle, analytic
+ * sparsity and a per-muscle difference Jacobian). Twice: l_mt, v_mt = -R^T qdot and R from
  * the core geometry of the scaled model (msk_geometry), and from the
  * networks (msk_mlp_geometry). Muscle parameters are the paper's
  * (msk_muscle_scale_params): lambda from the same geometry source at the
  * default pose (q = 0), k_mass = sum sx sy sz m_i / sum m_i (unnormalised
- * segment masses), c_m = 1, sigma from muscle_parameters.tsv.
+ * segment masses), c_m = 1, sigma from muscle_parameters.tsv
+ * (msk_muscle_read_sigma).
  *
  * Excitations: the sprint motion's `<muscle>/activation` columns, clamped to
- * [0, 1]. Both motions are half gait cycles, so the pattern is time-normalised
+ * [0, 1] (msk/excitation.h). Both motions are half gait cycles, so the pattern is time-normalised
  * to each motion: e(t) = act(t_s0 + (t - t0) T_sprint / T_motion) (the sprint
  * motion plays it as is; the walking motion stretches it over its 0.517 s).
  * Initial state: a = e(t0); F~T the static equilibrium (fibre at rest) at
@@ -32,11 +33,13 @@
 #include <stdio.h>
 
 #include "figures.h"
+#include "msk/kinematics.h"
 #include "msk/mlp.h"
 #include "msk/weights.h"
 #include "msk/model.h"
 #include "msk/motion.h"
 #include "msk/muscle.h"
+#include "msk/ode.h"
 
 #define DYNAMICS_NMODEL 4
 #define DYNAMICS_NMOTION 2
@@ -52,23 +55,17 @@ typedef struct dynamics_network {
     msk_weights_meta *meta;   /* its training domain                    */
 } dynamics_network;
 
+/* l_mt (returned), the moment arms R (the muscle's coordinates) and v_mt of
+ * model muscle `muscle`: from the core geometry in d (msk_geometry already
+ * run at q, qdot) when nw is NULL, else from the network at (factors, q)
+ * with v_mt = -R^T qdot. */
+double dynamics_muscle_geometry(const msk_model *m, const msk_data *d, const dynamics_network *nw,
+                                const double *factors, const double *q, const double *qdot, int muscle, double *R,
+                                double *v_mt);
+
 /* 1 when the network's inputs at (factors, q) lie outside its training
  * domain. */
 int dynamics_network_outside(const dynamics_network *n, const double *factors, const double *q);
-
-/* Specific tensions (Pa) of g's muscles from tsv; those it lacks take the
- * defaults of msk/muscle.h, named in one warning line prefixed by `what`. */
-int dynamics_read_muscle_parameters(const char *tsv, const msk_model *g, double *sigma, const char *what,
-                                    msk_error *err);
-
-/* Excitation of a muscle the sprint motion has no `<muscle>/activation`
- * column for (models other than Hamner_modified): constant. */
-#define DYNAMICS_DEFAULT_EXCITATION 0.1
-
-/* The sprint motion's excitation column of every muscle of g into column
- * (-1 where it has none: DYNAMICS_DEFAULT_EXCITATION, and one warning line
- * on stderr, prefixed by `what`, names those muscles). */
-int dynamics_excitation_columns(const msk_motion *sprint, const msk_model *g, int *column, const char *what);
 
 /* Excitation of model muscle `muscle` at time t. */
 typedef double (*dynamics_excitation_fn)(void *user, int muscle, double t);
@@ -104,9 +101,9 @@ typedef struct dynamics_solver_stats {
     double seconds;
 } dynamics_solver_stats;
 
-/* Counters of a finished CVODES run (cvode_mem), seconds left as they are;
- * rhs includes the linear solver's right-hand-side evaluations. */
-void dynamics_collect_stats(void *cvode_mem, dynamics_solver_stats *st);
+/* The counters of a finished run (msk_ode_get_stats), seconds left as they
+ * are; rhs includes the linear solver's right-hand-side evaluations. */
+void dynamics_collect_stats(const msk_ode *ode, dynamics_solver_stats *st);
 
 typedef struct dynamics_trace {
     int nsample, nmuscle, ncoord;

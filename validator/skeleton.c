@@ -2,32 +2,28 @@
  * and De Groote 2016 muscles integrated together, reference geometry
  * against the networks (skeleton.h). */
 #define _POSIX_C_SOURCE 200809L
-#include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
 
-#include <cvodes/cvodes.h>
-#include <nvector/nvector_serial.h>
-#include <sundials/sundials_context.h>
-#include <sunlinsol/sunlinsol_dense.h>
-#include <sunmatrix/sunmatrix_dense.h>
-
+#include "msk/excitation.h"
 #include "msk/json.h"
 #include "msk/kinematics.h"
 #include "msk/motion.h"
 #include "msk/muscle.h"
+#include "msk/ode.h"
+#include "msk/passive.h"
 #include "msk/path.h"
 #include "msk/plot.h"
-#include "msk/tsv.h"
 #include "simbody_shim.h"
 #include "skeleton.h"
 
 #define MAX_MUSCLE_COORD MSK_MLP_MAX_IN
 #define RAD2DEG (180.0 / 3.14159265358979323846)
 
+/* The passive torque of a free coordinate (skeleton.h). */
 enum { PASSIVE_DAMPING = 0, PASSIVE_LIMIT, PASSIVE_MTP };
 
 static double now_seconds(void)
@@ -61,7 +57,8 @@ typedef struct setup {
     const dynamics_network *nets;    /* per muscle (net NULL: none)          */
     const double *factors;           /* nbody x 3, all 1 (generic model)     */
     const int *passive_kind;         /* per model coordinate                 */
-    const double (*limit)[6];        /* per model coordinate: k1..k4, lo, up */
+    const msk_passive_limit *limit;  /* per model coordinate                 */
+    msk_passive_spring mtp;          /* the sprint's mtp spring-damper       */
     double t0, t1;
     int nsample;
     const double *time;
@@ -75,28 +72,23 @@ typedef struct run_ctx {
     msk_data *d;
     double *q, *qdot, *tau, *qddot;  /* ncoord                               */
     double *l, *v, *R;               /* nm, nm, nm x MAX_MUSCLE_COORD        */
-    char message[512];
 } run_ctx;
 
 static double excitation(const setup *S, int i, double t)
 {
     if (S->c->zero_muscles) return 0.0;
-    if (S->column[i] < 0) return DYNAMICS_DEFAULT_EXCITATION;
-    double e = msk_motion_eval(S->sprint, S->column[i], t, NULL, NULL);
-    return e < 0 ? 0 : (e > 1 ? 1 : e);
+    return msk_excitation_eval(S->sprint, S->column[i], t);
 }
 
 static double passive_torque(const setup *S, int k, double q, double qd)
 {
     switch (S->passive_kind[k]) {
-    case PASSIVE_LIMIT: {
-        const double *p = S->limit[k];
-        return p[0] * exp(p[1] * (q - p[5])) + p[2] * exp(p[3] * (q - p[4])) - SKELETON_DAMPING * qd;
-    }
+    case PASSIVE_LIMIT:
+        return msk_passive_limit_torque(&S->limit[k], q, qd, NULL, NULL);
     case PASSIVE_MTP:
-        return -SKELETON_MTP_STIFFNESS * q - SKELETON_MTP_DAMPING * qd;
+        return msk_passive_spring_torque(&S->mtp, q, qd, NULL, NULL);
     default:
-        return -SKELETON_DAMPING * qd;
+        return msk_passive_damping_torque(qd, NULL, NULL);
     }
 }
 
@@ -120,28 +112,17 @@ static void geometry(run_ctx *g, const double *Y)
         msk_geometry(m, g->d);
     }
     for (int i = 0; i < S->nm; i++) {
-        const msk_muscle *mu = &m->muscles[i];
-        double *R = g->R + (size_t)i * MAX_MUSCLE_COORD;
         const dynamics_network *nw = g->use_net && S->nets[i].net ? &S->nets[i] : NULL;
-        if (!nw) {
-            g->l[i] = g->d->length[i];
-            for (int j = 0; j < mu->ncoord; j++) R[j] = g->d->moment_arm[mu->coord_adr + j];
-            g->v[i] = msk_path_velocity(m, g->d, i);
-        } else {
-            double x[MSK_MLP_MAX_IN];
-            msk_weights_gather(nw->source, nw->net->nin, S->factors, g->q, x);
-            g->l[i] = msk_mlp_geometry(nw->net, x, R, NULL, NULL, NULL);
-            double v = 0;
-            for (int j = 0; j < mu->ncoord; j++) v -= R[j] * g->qdot[m->muscle_coords[mu->coord_adr + j]];
-            g->v[i] = v;
-        }
+        double *R = g->R + (size_t)i * MAX_MUSCLE_COORD;
+        g->l[i] = dynamics_muscle_geometry(m, g->d, nw, S->factors, g->q, g->qdot, i, R, &g->v[i]);
     }
 }
 
-/* ydot; returns 0, or 1 (recoverable: CVODES takes a smaller step) when
- * something is not finite or Simbody refuses. */
-static int eval_rhs(run_ctx *g, double t, const double *Y, double *D)
+/* ydot (msk_ode_rhs_fn); returns 0, or 1 (recoverable: CVODES takes a
+ * smaller step) when something is not finite or Simbody refuses. */
+static int rhs(double t, const double *Y, double *D, void *user)
 {
+    run_ctx *g = user;
     const setup *S = g->S;
     const msk_model *m = S->m;
     int nf = S->nfree;
@@ -169,28 +150,13 @@ static int eval_rhs(run_ctx *g, double t, const double *Y, double *D)
         int k = S->free_coords[f];
         g->tau[k] += passive_torque(S, k, g->q[k], g->qdot[k]);
     }
-    msk_error err;
-    if (msk_simbody_accelerations(g->sb, g->q, g->qdot, g->tau, g->qddot, &err)) {
-        snprintf(g->message, sizeof g->message, "%.500s", err.message);
-        return 1;
-    }
+    if (msk_simbody_accelerations(g->sb, g->q, g->qdot, g->tau, g->qddot, NULL)) return 1;
     for (int f = 0; f < nf; f++) {
         D[f] = Y[nf + f];
         D[nf + f] = g->qddot[S->free_coords[f]];
         if (!isfinite(D[nf + f])) return 1;
     }
     return 0;
-}
-
-static int rhs(sunrealtype t, N_Vector y, N_Vector ydot, void *user)
-{
-    return eval_rhs(user, (double)t, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
-}
-
-static void error_handler(int code, const char *module, const char *function, char *msg, void *user)
-{
-    run_ctx *g = user;
-    snprintf(g->message, sizeof g->message, "%s %s (%d): %s", module, function, code, msg);
 }
 
 static void record(run_ctx *g, skeleton_run *o, int k, const double *Y)
@@ -258,24 +224,16 @@ static int integrate(const setup *S, int use_net, msk_simbody *sb, skeleton_run 
     o->qdot = malloc(sizeof *o->qdot * nq);
     o->a = malloc(sizeof *o->a * nmu);
     o->ft = malloc(sizeof *o->ft * nmu);
-    SUNContext ctx = NULL;
-    N_Vector y = NULL;
-    SUNMatrix A = NULL;
-    SUNLinearSolver LS = NULL;
-    void *mem = NULL;
+    double *Y = malloc(sizeof *Y * (size_t)n); /* the initial state */
+    msk_ode *ode = NULL;
     int status = MSK_FAIL;
     if ((g.need_core && !g.d) || !g.q || !g.qdot || !g.tau || !g.qddot || !g.l || !g.v || !g.R || !o->q ||
-        !o->qdot || !o->a || !o->ft) {
+        !o->qdot || !o->a || !o->ft || !Y) {
         msk_error_set(err, "skeleton: out of memory");
         goto done;
     }
     for (size_t i = 0; i < nq; i++) o->q[i] = o->qdot[i] = NAN;
     for (size_t i = 0; i < nmu; i++) o->a[i] = o->ft[i] = NAN;
-    if (SUNContext_Create(NULL, &ctx) || !(y = N_VNew_Serial(n, ctx))) {
-        msk_error_set(err, "skeleton: SUNDIALS context or vector");
-        goto done;
-    }
-    double *Y = N_VGetArrayPointer(y);
     /* Initial state: the motion's first frame, muscles in static equilibrium. */
     double *qdot0 = malloc(sizeof *qdot0 * (size_t)m->ncoord);
     if (!qdot0) {
@@ -297,47 +255,41 @@ static int integrate(const setup *S, int use_net, msk_simbody *sb, skeleton_run 
     }
     record(&g, o, 0, Y);
 
-    double rtol = S->c->rtol > 0 ? S->c->rtol : 1e-6, atol = S->c->atol > 0 ? S->c->atol : 1e-8;
-    double hmax = S->c->max_step > 0 ? S->c->max_step : 1e-3;
-    mem = CVodeCreate(CV_BDF, ctx);
-    A = SUNDenseMatrix(n, n, ctx);
-    LS = A ? SUNLinSol_Dense(y, A, ctx) : NULL;
-    if (!mem || !A || !LS || CVodeSetErrHandlerFn(mem, error_handler, &g) || CVodeInit(mem, rhs, S->t0, y) ||
-        CVodeSetUserData(mem, &g) || CVodeSStolerances(mem, rtol, atol) || CVodeSetLinearSolver(mem, LS, A) ||
-        CVodeSetMaxNumSteps(mem, 1000000) || CVodeSetMaxStep(mem, hmax) || CVodeSetStopTime(mem, S->t1)) {
-        msk_error_set(err, "skeleton: CVODES set-up failed%s%s", g.message[0] ? ": " : "", g.message);
+    /* Dense: the skeleton couples every state; CVODES' difference quotients. */
+    msk_ode_options opt;
+    msk_ode_options_default(&opt);
+    opt.rtol = S->c->rtol > 0 ? S->c->rtol : 1e-6;
+    opt.atol = S->c->atol > 0 ? S->c->atol : 1e-8;
+    opt.max_step = S->c->max_step > 0 ? S->c->max_step : 1e-3;
+    opt.t_stop = S->t1;
+    if (!(ode = msk_ode_create(n, S->t0, Y, rhs, &g, &opt, err))) {
+        msk_error_prefix(err, "skeleton: ");
         goto done;
     }
     o->complete = 1;
     for (int k = 1; k < ns; k++) {
-        sunrealtype tret;
-        int flag = CVode(mem, S->time[k], y, &tret, CV_NORMAL);
-        if (flag < 0) {
-            char *name = CVodeGetReturnFlagName(flag);
-            snprintf(o->failure, sizeof o->failure, "CVODES failed at t = %.6g s: %.40s%s%.400s", (double)tret,
-                     name ? name : "?", g.message[0] ? ": " : "", g.message);
-            free(name);
+        msk_error failure;
+        if (msk_ode_advance(ode, S->time[k], NULL, &failure)) {
+            snprintf(o->failure, sizeof o->failure, "%.511s", failure.message);
             o->complete = 0;
             break;
         }
+        const double *Yk = msk_ode_state(ode);
         int finite = 1;
-        for (int i = 0; i < n; i++) finite &= isfinite(Y[i]) != 0;
+        for (int i = 0; i < n; i++) finite &= isfinite(Yk[i]) != 0;
         if (!finite) {
             snprintf(o->failure, sizeof o->failure, "non-finite state at t = %.6g s", S->time[k]);
             o->complete = 0;
             break;
         }
-        record(&g, o, k, Y);
+        record(&g, o, k, Yk);
     }
-    dynamics_collect_stats(mem, &o->stats);
+    dynamics_collect_stats(ode, &o->stats);
     status = MSK_OK;
 done:
     o->stats.seconds = now_seconds() - t_start;
-    if (mem) CVodeFree(&mem);
-    if (LS) SUNLinSolFree(LS);
-    if (A) SUNMatDestroy(A);
-    if (y) N_VDestroy(y);
-    if (ctx) SUNContext_Free(&ctx);
+    msk_ode_destroy(ode);
+    free(Y);
     msk_data_destroy(g.d);
     free(g.q);
     free(g.qdot);
@@ -350,39 +302,25 @@ done:
     return status;
 }
 
-/* ---- joint limits ------------------------------------------------------------ */
-static int read_limits(const char *path, const msk_model *m, const unsigned char *is_free, int *kind,
-                       double (*limit)[6], msk_error *err)
+/* ---- passive torques ------------------------------------------------------- */
+/* The joint-limit table (msk/passive.h) and the kind of passive torque of
+ * every free coordinate: the sprint's mtp spring-damper for mtp (also when
+ * the table has no row for it), the limit torque for the table's other
+ * coordinates, damping alone for the rest. A row for a welded coordinate is
+ * an error (its torque would be dropped silently). */
+static int read_passive(const char *path, const msk_model *m, const unsigned char *is_free, int *kind,
+                        msk_passive_limit *limit, msk_error *err)
 {
-    msk_tsv *t = msk_tsv_read(path, err);
-    if (!t) return MSK_FAIL;
-    static const char *const cols[7] = {"coordinate", "k1", "k2", "k3", "k4", "theta_lower", "theta_upper"};
-    int ci[7];
-    int status = MSK_OK;
-    for (int c = 0; c < 7 && !status; c++)
-        if ((ci[c] = msk_tsv_column(t, cols[c])) < 0) status = msk_error_set(err, "%s: no column '%s'", path, cols[c]);
-    for (int r = 0; r < t->nrow && !status; r++) {
-        const char *name = t->cells[(size_t)r * t->ncol + ci[0]];
-        int k = msk_model_coordinate(m, name);
-        if (k < 0) continue; /* the table's other coordinates (another model's): no limit torque here */
-        if (!is_free[k]) {
-            status = msk_error_set(err, "%s:%d: '%s' is welded with the pelvis", path, t->line[r], name);
-            break;
-        }
-        if (kind[k] != PASSIVE_DAMPING) {
-            status = msk_error_set(err, "%s:%d: second row for '%s'", path, t->line[r], name);
-            break;
-        }
-        for (int c = 0; c < 6 && !status; c++) status = msk_tsv_number(t, r, ci[c + 1], &limit[k][c], err);
-        if (status) break;
-        /* The sprint's mtp spring-damper replaces the limit torque. */
-        kind[k] = strncmp(name, "mtp_angle", 9) == 0 ? PASSIVE_MTP : PASSIVE_LIMIT;
+    if (msk_passive_read_limits(path, m, limit, err)) return MSK_FAIL;
+    for (int k = 0; k < m->ncoord; k++) {
+        const char *name = MSK_NAME(m, m->coords[k].name);
+        if (limit[k].line && !is_free[k])
+            return msk_error_set(err, "%s:%d: '%s' is welded with the pelvis", path, limit[k].line, name);
+        if (!is_free[k]) kind[k] = PASSIVE_DAMPING; /* never applied */
+        else if (msk_passive_is_mtp(name)) kind[k] = PASSIVE_MTP;
+        else kind[k] = limit[k].line ? PASSIVE_LIMIT : PASSIVE_DAMPING;
     }
-    /* mtp coordinates get the spring-damper even when not in the file. */
-    for (int k = 0; k < m->ncoord && !status; k++)
-        if (is_free[k] && strncmp(MSK_NAME(m, m->coords[k].name), "mtp_angle", 9) == 0) kind[k] = PASSIVE_MTP;
-    msk_tsv_destroy(t);
-    return status;
+    return MSK_OK;
 }
 
 /* ---- the audit ------------------------------------------------------------------ */
@@ -454,7 +392,7 @@ int skeleton_audit_config(const msk_model *g, const char *weights_dir, const cha
     dynamics_network *nets = calloc((size_t)nm, sizeof *nets);
     double *factors = malloc(sizeof *factors * 3 * (size_t)g->nbody);
     int *kind = calloc((size_t)nc, sizeof *kind);
-    double (*limit)[6] = calloc((size_t)nc, sizeof *limit);
+    msk_passive_limit *limit = calloc((size_t)nc, sizeof *limit);
     unsigned char *is_free = calloc((size_t)nc, 1);
     r->free_coords = calloc((size_t)nc, sizeof *r->free_coords);
     r->rotational = calloc((size_t)nc, sizeof *r->rotational);
@@ -475,7 +413,7 @@ int skeleton_audit_config(const msk_model *g, const char *weights_dir, const cha
         goto done;
     }
     for (int i = 0; i < 3 * g->nbody; i++) factors[i] = 1.0;
-    if (dynamics_read_muscle_parameters(params_tsv, g, sigma, "skeleton audit", err)) goto done;
+    if (msk_muscle_read_sigma(params_tsv, g, sigma, "validator: skeleton audit", err)) goto done;
     if (!(sprint = msk_motion_read(sprint_motion, g, err))) goto done;
     const char *base = strrchr(sprint_motion, '/');
     snprintf(r->motion_name, sizeof r->motion_name, "%s", base ? base + 1 : sprint_motion);
@@ -483,7 +421,7 @@ int skeleton_audit_config(const msk_model *g, const char *weights_dir, const cha
     r->t0 = sprint->time[0];
     r->t1 = duration > 0 ? r->t0 + duration : sprint->time[sprint->nrow - 1];
     for (int k = 0; k < ns; k++) r->time[k] = k == ns - 1 ? r->t1 : r->t0 + (r->t1 - r->t0) * k / (ns - 1);
-    dynamics_excitation_columns(sprint, g, column, "skeleton audit");
+    msk_excitation_columns(sprint, g, column, "validator: skeleton audit");
     for (int i = 0; i < nm; i++) {
         msk_muscle_params base_params;
         msk_muscle_params_from_model(g, i, &base_params);
@@ -503,7 +441,7 @@ int skeleton_audit_config(const msk_model *g, const char *weights_dir, const cha
             r->rotational[r->nfree] = is_rotational(g, k);
             r->free_coords[r->nfree++] = k;
         }
-    if (read_limits(limits_tsv, g, is_free, kind, limit, err)) goto done;
+    if (read_passive(limits_tsv, g, is_free, kind, limit, err)) goto done;
     /* Networks (only the network run uses them). */
     for (int i = 0; i < nm; i++) {
         if (!(c.runs & SKELETON_RUN_NETWORK)) {
@@ -540,7 +478,8 @@ int skeleton_audit_config(const msk_model *g, const char *weights_dir, const cha
     S.nets = nets;
     S.factors = factors;
     S.passive_kind = kind;
-    S.limit = (const double (*)[6])limit;
+    S.limit = limit;
+    S.mtp = msk_passive_mtp_spring(MSK_GAIT_SPRINT);
     S.t0 = r->t0;
     S.t1 = r->t1;
     S.nsample = ns;

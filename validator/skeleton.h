@@ -7,8 +7,9 @@
  * 25 coordinates (legs, lumbar, arms) are free. From the sprint motion's
  * first state (q, qdot of its C2 splines at t0) the skeleton and the De
  * Groote 2016 states (a, F~T) of all 92 muscles (msk/muscle.h) are integrated
- * together under the motion's `<muscle>/activation` excitations (clamped to
- * [0, 1], held at the last row beyond the motion):
+ * together under the motion's `<muscle>/activation` excitations
+ * (msk/excitation.h: clamped to [0, 1], held at the last row beyond the
+ * motion):
  *   states  y = [q_free, qdot_free, (a, F~T) per muscle]  (50 + 184 = 234)
  *   qddot   = Simbody forward dynamics (gravity m->gravity) under
  *   tau_k   = sum_m R_mk F_T,m + tau_passive,k(q_k, qdot_k)
@@ -20,7 +21,7 @@
  * of the kinematic audit (dynamics.h) for the generic model: lambda = 1,
  * k_mass = 1, c_m = 1, sigma from muscle_parameters.tsv.
  *
- * Passive joint torques (reference-implementation.md):
+ * Passive joint torques (reference-implementation.md; msk/passive.h):
  *  - the coordinates of joint_limit_torques.tsv except mtp:
  *      tau = k1 exp(k2 (q - theta_upper)) + k3 exp(k4 (q - theta_lower)) - 0.1 qdot;
  *  - mtp_angle_r / _l (also in the TSV): the sprint's mtp spring-damper
@@ -35,8 +36,9 @@
  * a = e(t0); F~T the static equilibrium at l_mt(q(t0)) of the run's own
  * geometry (msk_muscle_static_equilibrium), as in the kinematic audit.
  *
- * Solver: CVODES BDF, Newton with a dense direct solver and CVODES' own
- * difference-quotient Jacobian, rtol 1e-6, atol 1e-8, max step 1e-3 s.
+ * Solver: CVODES BDF through msk/ode.h, Newton with a dense direct solver
+ * and CVODES' own difference-quotient Jacobian, rtol 1e-6, atol 1e-8, max
+ * step 1e-3 s.
  * A run that fails (solver error, non-finite state) is not an audit error:
  * it keeps its samples up to the failure (NaN after), its t_reached and the
  * solver's message; the divergence is taken over the samples both runs have.
@@ -57,11 +59,6 @@
 
 #define SKELETON_RUN_REFERENCE 1
 #define SKELETON_RUN_NETWORK 2
-
-/* Passive-torque constants (see the top). */
-#define SKELETON_DAMPING 0.1        /* N m s/rad, every free coordinate but mtp */
-#define SKELETON_MTP_STIFFNESS 40.0 /* N m/rad, sprint                          */
-#define SKELETON_MTP_DAMPING 0.4    /* N m s/rad, sprint                        */
 
 typedef struct skeleton_config {
     int nsample;                   /* output samples t0 .. t1 (default 101)   */

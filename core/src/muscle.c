@@ -306,3 +306,15 @@ int msk_muscle_defaults_note(const msk_model *m, const unsigned char *defaulted,
                                                    MSK_NAME(m, m->muscles[i].name));
     return n;
 }
+
+int msk_muscle_read_sigma(const char *path, const msk_model *m, double *sigma, const char *who, msk_error *err)
+{
+    unsigned char *defaulted = malloc((size_t)m->nmuscle + 1);
+    if (!defaulted) return msk_error_set(err, "out of memory");
+    int status = msk_muscle_read_parameters(path, m, sigma, NULL, defaulted, err);
+    char note[2048];
+    if (!status && who && msk_muscle_defaults_note(m, defaulted, path, note, sizeof note))
+        fprintf(stderr, "%s: warning: %s\n", who, note);
+    free(defaulted);
+    return status;
+}

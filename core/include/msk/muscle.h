@@ -164,6 +164,12 @@ int msk_muscle_read_parameters(const char *path, const msk_model *m, double *sig
 int msk_muscle_defaults_note(const msk_model *m, const unsigned char *defaulted, const char *path, char *buf,
                              size_t size);
 
+/* The specific tensions sigma[i] (Pa) of m's muscles from the table at path
+ * (msk_muscle_read_parameters); muscles it lacks take the default and,
+ * unless who is NULL, are named in one warning line on stderr,
+ * "WHO: warning: " + msk_muscle_defaults_note. */
+int msk_muscle_read_sigma(const char *path, const msk_model *m, double *sigma, const char *who, msk_error *err);
+
 #ifdef __cplusplus
 }
 #endif

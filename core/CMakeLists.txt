@@ -7,7 +7,7 @@ target_include_directories(msk
   PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(msk PUBLIC LibXml2::LibXml2 m OpenMP::OpenMP_C)
-# The network evaluator and the skeleton's two passes (values; 32-lane
+# The network evaluator and the skeleton's two passes (values; 24-lane
 # tangents) are hot loops of every later stage (MSK_FAST_FLAGS: see the
 # top-level CMakeLists.txt); msk_mlp_check's isfinite stays valid.
 set_source_files_properties(src/mlp.c src/skeleton_value.c src/skeleton_tangent.c

@@ -73,7 +73,10 @@ const char *msk_shape_rule_name(msk_shape_rule rule);
 void msk_shape_body(const msk_model *m, msk_shape_rule rule, int b, const double s[3],
                     double *mass, double com[3], double inertia[6]);
 
-#define MSK_SKELETON_CHUNK 32
+/* Tangent directions per derivative pass: 24 was the fastest of 16-64 on
+ * Hamner_modified (bench_skeleton: 78 us per Jacobian against 100 at 32 and
+ * 113 at 64); the pelvis's 15 directions and a hip's 9 fill one chunk. */
+#define MSK_SKELETON_CHUNK 24
 
 typedef struct msk_skeleton msk_skeleton;
 typedef struct msk_skeleton_data msk_skeleton_data;
@@ -110,8 +113,9 @@ void msk_skeleton_eval(const msk_skeleton *sk, msk_skeleton_data *d, const doubl
                        const double *qdot, const double *qddot, const double *factors,
                        double *out, double *jac);
 
-/* Mass matrix M(q, s) (ncoord x ncoord, row-major; rows and columns of
- * dependent coordinates 0): d tau / d qddot. */
+/* Mass matrix M(q, s) (ncoord x ncoord, row-major): d tau / d qddot, so with
+ * couplers the columns of dependent coordinates are 0 and an independent's
+ * column carries its dependent's share. */
 void msk_skeleton_mass_matrix(const msk_skeleton *sk, msk_skeleton_data *d, const double *q,
                               const double *factors, double *M);
 

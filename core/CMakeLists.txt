@@ -11,6 +11,7 @@ target_link_libraries(msk PUBLIC LibXml2::LibXml2 m OpenMP::OpenMP_C)
 # tangents) are hot loops of every later stage (MSK_FAST_FLAGS: see the
 # top-level CMakeLists.txt); msk_mlp_check's isfinite stays valid.
 set_source_files_properties(src/mlp.c src/skeleton_value.c src/skeleton_tangent.c
+                            src/muscle_point_value.c src/muscle_point_tangent.c
                             PROPERTIES COMPILE_OPTIONS "${MSK_FAST_FLAGS}")
 
 # dataset.c: serial HDF5 (the top level sets HDF5_PREFER_PARALLEL OFF; found

@@ -77,6 +77,16 @@ static inline void dn_apply(dn *o, const dn *a, double f, double df)
 
 static inline void dn_sqrt(dn *o, const dn *a) { double r = sqrt(a->v); dn_apply(o, a, r, 0.5 / r); }
 static inline void dn_tanh(dn *o, const dn *a) { double t = tanh(a->v); dn_apply(o, a, t, 1.0 - t * t); }
+static inline void dn_exp(dn *o, const dn *a) { double e = exp(a->v); dn_apply(o, a, e, e); }
+static inline void dn_log(dn *o, const dn *a) { dn_apply(o, a, log(a->v), 1.0 / a->v); }
+static inline void dn_sin(dn *o, const dn *a) { dn_apply(o, a, sin(a->v), cos(a->v)); }
+static inline void dn_cos(dn *o, const dn *a) { dn_apply(o, a, cos(a->v), -sin(a->v)); }
+/* asinh(x) = ln(x + sqrt(x^2 + 1)), as the authors write the force-velocity curve */
+static inline void dn_asinh(dn *o, const dn *a)
+{
+    double r = sqrt(a->v * a->v + 1.0);
+    dn_apply(o, a, log(a->v + r), 1.0 / r);
+}
 static inline void dn_fabs(dn *o, const dn *a) { if (a->v < 0.0) dn_neg(o, a); else dn_copy(o, a); }
 
 /* Tangent-only update o.t += c b.t (o's value unchanged): rotations carry

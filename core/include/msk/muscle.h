@@ -43,6 +43,8 @@
 #ifndef MSK_MUSCLE_H
 #define MSK_MUSCLE_H
 
+#include <stddef.h>
+
 #include "msk/error.h"
 #include "msk/model.h"
 

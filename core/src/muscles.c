@@ -1,0 +1,534 @@
+/* muscles.c - all muscles of a model at one collocation point: network
+ * geometry, scaling, the muscle equations of muscle_point.h, joint torques,
+ * and the Jacobian by the chain rule through those pieces (muscles.h). */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "msk/muscle.h"
+#include "msk/muscles.h"
+#include "muscle_point_internal.h"
+
+void msk_muscle_point(const msk_muscle_point_params *p, const double *in, double *out, double *jac,
+                      msk_muscle_point_terms *terms)
+{
+    if (jac) muscle_point_tangent(p, in, out, jac);
+    if (terms || !jac) muscle_point_value(p, in, out, terms);
+}
+
+/* Which local inputs each output depends on (muscle_point.h), bit i = input i. */
+#define BIT(i) (1u << (i))
+static const unsigned point_depends[MSK_MUSCLE_POINT_NOUT] = {
+    [MSK_MP_FIBER_LENGTH] = BIT(MSK_MP_TENDON_FORCE) | BIT(MSK_MP_LENGTH) | BIT(MSK_MP_LAMBDA),
+    [MSK_MP_FIBER_VELOCITY] = BIT(MSK_MP_TENDON_FORCE) | BIT(MSK_MP_TENDON_FORCE_RATE) | BIT(MSK_MP_LENGTH) |
+                              BIT(MSK_MP_VELOCITY) | BIT(MSK_MP_LAMBDA),
+    [MSK_MP_FORCE] = BIT(MSK_MP_TENDON_FORCE) | BIT(MSK_MP_VOLUME) | BIT(MSK_MP_LAMBDA) | BIT(MSK_MP_KMASS),
+    [MSK_MP_RESIDUAL] = BIT(MSK_MP_ACTIVATION) | BIT(MSK_MP_TENDON_FORCE) | BIT(MSK_MP_TENDON_FORCE_RATE) |
+                        BIT(MSK_MP_LENGTH) | BIT(MSK_MP_VELOCITY) | BIT(MSK_MP_LAMBDA),
+    [MSK_MP_METABOLIC_RATE] = 0xffu,
+};
+
+typedef struct set_muscle {
+    const msk_mlp *net;
+    int nin, nfactor, ncm;        /* inputs: factors first, then coordinates */
+    int col[MSK_MLP_MAX_IN];      /* input column of each network input      */
+    int coord[MSK_MLP_MAX_IN];    /* its coordinates (model indices)         */
+    double l0;                    /* l_mt(1, q = 0), the generic length      */
+    msk_muscle_point_params p;
+} set_muscle;
+
+struct msk_muscle_set {
+    const msk_model *m;
+    msk_muscle_set_layout L;
+    set_muscle *mus;
+    msk_passive_limit *limits;
+    msk_passive_spring mtp;
+    unsigned char *is_mtp;        /* ncoord                                  */
+    double mass0;                 /* sum of the generic segment masses       */
+    int *rows, *cols;             /* pattern                                 */
+    int *row_adr;                 /* noutput + 1: entries of each row        */
+};
+
+struct msk_muscle_set_data {
+    double *factors;              /* last factors of the scaling cache       */
+    int scaling_valid;
+    double *lambda, *dlambda;     /* nmuscle, nmuscle x MSK_MLP_MAX_IN       */
+    double k_mass, *dk;           /* 3 (nbody - 1)                           */
+    double *buf;                  /* noutput x ninput, zero between calls    */
+    double *all_factors;          /* nbody x 3: ground's 1 and the inputs'   */
+};
+
+static int factor_column(const msk_muscle_set_layout *L, int source) { return L->scale + source - 3; }
+
+/* ---- creation ------------------------------------------------------------- */
+static void make_layout(const msk_model *m, msk_muscle_set_layout *L)
+{
+    int nc = m->ncoord, nm = m->nmuscle;
+    L->ncoord = nc;
+    L->nbody = m->nbody;
+    L->nmuscle = nm;
+    L->q = 0;
+    L->qdot = nc;
+    L->scale = 2 * nc;
+    L->activation = L->scale + 3 * (m->nbody - 1);
+    L->tendon_force = L->activation + nm;
+    L->tendon_force_rate = L->tendon_force + nm;
+    L->volume = L->tendon_force_rate + nm;
+    L->ninput = L->volume + nm;
+    L->muscle = 0;
+    L->muscle_torque = nm * MSK_MUSCLE_POINT_NOUT;
+    L->passive_torque = L->muscle_torque + nc;
+    L->total_torque = L->passive_torque + nc;
+    L->metabolic_rate = L->total_torque + nc;
+    L->noutput = L->metabolic_rate + 1;
+}
+
+static int setup_muscle(msk_muscle_set *s, const msk_muscle_set_config *c, int i, msk_error *err)
+{
+    const msk_model *m = s->m;
+    set_muscle *mu = &s->mus[i];
+    const msk_muscle *mm = &m->muscles[i];
+    const char *name = MSK_NAME(m, mm->name);
+    mu->net = c->nets[i];
+    if (!mu->net) return msk_error_set(err, "muscle %s: no network", name);
+    mu->nin = mu->net->nin;
+    mu->ncm = mu->net->ncoord;
+    mu->nfactor = mu->nin - mu->ncm;
+    for (int k = 0; k < mu->nin; k++) {
+        int src = c->sources[i][k];
+        int ok = k < mu->nfactor ? src >= 3 && src < 3 * m->nbody : src < 0 && -1 - src < m->ncoord;
+        if (!ok)
+            return msk_error_set(err, "muscle %s: network input %d is not a body factor (first %d inputs) or a "
+                                 "coordinate (the last %d)", name, k, mu->nfactor, mu->ncm);
+        mu->col[k] = src >= 0 ? factor_column(&s->L, src) : s->L.q + (-1 - src);
+        if (src < 0) mu->coord[k - mu->nfactor] = -1 - src;
+    }
+    if (!(c->sigma[i] > 0.0) || !(c->slow_twitch[i] >= 0.0 && c->slow_twitch[i] <= 1.0))
+        return msk_error_set(err, "muscle %s: specific tension %g Pa or slow-twitch ratio %g out of range", name,
+                             c->sigma[i], c->slow_twitch[i]);
+    mu->p = (msk_muscle_point_params){mm->f_iso, mm->l_opt, mm->l_ts, mm->pennation, c->sigma[i],
+                                      c->slow_twitch[i], mm->f_iso * mm->l_opt / c->sigma[i]};
+    double x[MSK_MLP_MAX_IN];
+    for (int k = 0; k < mu->nin; k++) x[k] = k < mu->nfactor ? 1.0 : 0.0;
+    mu->l0 = msk_mlp_value(mu->net, x);
+    if (!(mu->l0 > 0.0)) return msk_error_set(err, "muscle %s: network length %g at q = 0", name, mu->l0);
+    return MSK_OK;
+}
+
+/* Columns each output depends on, as a mask row (ninput bytes). */
+static void muscle_row_columns(const msk_muscle_set *s, int i, int o, unsigned char *mask)
+{
+    const msk_muscle_set_layout *L = &s->L;
+    const set_muscle *mu = &s->mus[i];
+    unsigned dep = point_depends[o];
+    const int own[4] = {L->activation + i, L->tendon_force + i, L->tendon_force_rate + i, L->volume + i};
+    for (int k = 0; k < 4; k++)
+        if (dep & BIT(k)) mask[own[k]] = 1;
+    if (dep & (BIT(MSK_MP_LENGTH) | BIT(MSK_MP_VELOCITY) | BIT(MSK_MP_LAMBDA)))
+        for (int k = 0; k < mu->nfactor; k++) mask[mu->col[k]] = 1;
+    if (dep & (BIT(MSK_MP_LENGTH) | BIT(MSK_MP_VELOCITY)))
+        for (int k = 0; k < mu->ncm; k++) mask[L->q + mu->coord[k]] = 1;
+    if (dep & BIT(MSK_MP_VELOCITY))
+        for (int k = 0; k < mu->ncm; k++) mask[L->qdot + mu->coord[k]] = 1;
+    if (dep & BIT(MSK_MP_KMASS))
+        for (int k = 0; k < 3 * (L->nbody - 1); k++) mask[L->scale + k] = 1;
+}
+
+/* Index of coordinate j among muscle i's network coordinates, or -1. */
+static int muscle_coord_index(const set_muscle *mu, int j)
+{
+    for (int k = 0; k < mu->ncm; k++)
+        if (mu->coord[k] == j) return k;
+    return -1;
+}
+
+static void torque_row_columns(const msk_muscle_set *s, int j, int kind, unsigned char *mask)
+{
+    const msk_muscle_set_layout *L = &s->L;
+    int muscles = kind == 0 || (kind == 2 && !s->is_mtp[j]);
+    int passive = kind >= 1;
+    if (muscles)
+        for (int i = 0; i < L->nmuscle; i++) {
+            const set_muscle *mu = &s->mus[i];
+            if (muscle_coord_index(mu, j) < 0) continue;
+            muscle_row_columns(s, i, MSK_MP_FORCE, mask);
+            for (int k = 0; k < mu->nfactor; k++) mask[mu->col[k]] = 1;
+            for (int k = 0; k < mu->ncm; k++) mask[L->q + mu->coord[k]] = 1;
+        }
+    if (passive && (s->limits[j].line > 0 || s->is_mtp[j])) {
+        mask[L->q + j] = 1;
+        mask[L->qdot + j] = 1;
+    }
+}
+
+static int build_pattern(msk_muscle_set *s)
+{
+    const msk_muscle_set_layout *L = &s->L;
+    unsigned char *mask = calloc((size_t)L->ninput, 1);
+    s->row_adr = malloc(sizeof(int) * ((size_t)L->noutput + 1));
+    size_t cap = 1024, n = 0;
+    s->rows = malloc(sizeof(int) * cap);
+    s->cols = malloc(sizeof(int) * cap);
+    if (!mask || !s->row_adr || !s->rows || !s->cols) { free(mask); return MSK_FAIL; }
+    for (int r = 0; r < L->noutput; r++) {
+        memset(mask, 0, (size_t)L->ninput);
+        if (r < L->muscle_torque) muscle_row_columns(s, r / MSK_MUSCLE_POINT_NOUT, r % MSK_MUSCLE_POINT_NOUT, mask);
+        else if (r < L->metabolic_rate) torque_row_columns(s, (r - L->muscle_torque) % L->ncoord,
+                                                           (r - L->muscle_torque) / L->ncoord, mask);
+        else
+            for (int i = 0; i < L->nmuscle; i++) muscle_row_columns(s, i, MSK_MP_METABOLIC_RATE, mask);
+        s->row_adr[r] = (int)n;
+        for (int c = 0; c < L->ninput; c++) {
+            if (!mask[c]) continue;
+            if (n == cap) {
+                cap *= 2;
+                int *nr = realloc(s->rows, sizeof(int) * cap), *nc = nr ? realloc(s->cols, sizeof(int) * cap) : NULL;
+                if (nr) s->rows = nr;
+                if (!nr || !nc) { free(mask); return MSK_FAIL; }
+                s->cols = nc;
+            }
+            s->rows[n] = r;
+            s->cols[n++] = c;
+        }
+    }
+    s->row_adr[L->noutput] = (int)n;
+    s->L.nnz = (int)n;
+    free(mask);
+    return MSK_OK;
+}
+
+msk_muscle_set *msk_muscle_set_create(const msk_muscle_set_config *c, msk_error *err)
+{
+    const msk_model *m = c->model;
+    msk_muscle_set *s = calloc(1, sizeof *s);
+    if (!s) { msk_error_set(err, "out of memory"); return NULL; }
+    s->m = m;
+    make_layout(m, &s->L);
+    s->mus = calloc((size_t)m->nmuscle + 1, sizeof *s->mus);
+    s->limits = calloc((size_t)m->ncoord + 1, sizeof *s->limits);
+    s->is_mtp = calloc((size_t)m->ncoord + 1, 1);
+    if (!s->mus || !s->limits || !s->is_mtp) {
+        msk_muscle_set_destroy(s);
+        msk_error_set(err, "out of memory");
+        return NULL;
+    }
+    memcpy(s->limits, c->limits, sizeof *s->limits * (size_t)m->ncoord);
+    s->mtp = msk_passive_mtp_spring(c->gait);
+    for (int k = 0; k < m->ncoord; k++) s->is_mtp[k] = (unsigned char)msk_passive_is_mtp(MSK_NAME(m, m->coords[k].name));
+    s->mass0 = msk_model_total_mass(m);
+    for (int i = 0; i < m->nmuscle; i++)
+        if (setup_muscle(s, c, i, err)) {
+            msk_muscle_set_destroy(s);
+            return NULL;
+        }
+    if (build_pattern(s)) {
+        msk_muscle_set_destroy(s);
+        msk_error_set(err, "out of memory");
+        return NULL;
+    }
+    return s;
+}
+
+void msk_muscle_set_destroy(msk_muscle_set *s)
+{
+    if (!s) return;
+    free(s->mus);
+    free(s->limits);
+    free(s->is_mtp);
+    free(s->rows);
+    free(s->cols);
+    free(s->row_adr);
+    free(s);
+}
+
+void msk_muscle_set_get_layout(const msk_muscle_set *s, msk_muscle_set_layout *l) { *l = s->L; }
+const int *msk_muscle_set_pattern_rows(const msk_muscle_set *s) { return s->rows; }
+const int *msk_muscle_set_pattern_cols(const msk_muscle_set *s) { return s->cols; }
+
+/* ---- names ------------------------------------------------------------------ */
+static const char *coord_name(const msk_model *m, int k) { return MSK_NAME(m, m->coords[k].name); }
+static const char *muscle_name(const msk_model *m, int i) { return MSK_NAME(m, m->muscles[i].name); }
+
+void msk_muscle_set_input_name(const msk_muscle_set *s, int i, char *buf, size_t size)
+{
+    const msk_model *m = s->m;
+    const msk_muscle_set_layout *L = &s->L;
+    static const char *const per_muscle[4] = {"activation", "tendon_force", "tendon_force_rate", "volume_factor"};
+    if (i < L->qdot) snprintf(buf, size, "%s", coord_name(m, i));
+    else if (i < L->scale) snprintf(buf, size, "%s.speed", coord_name(m, i - L->qdot));
+    else if (i < L->activation)
+        snprintf(buf, size, "scale.%s.%c", MSK_NAME(m, m->bodies[1 + (i - L->scale) / 3].name),
+                 "xyz"[(i - L->scale) % 3]);
+    else
+        snprintf(buf, size, "%s.%s", muscle_name(m, (i - L->activation) % L->nmuscle),
+                 per_muscle[(i - L->activation) / L->nmuscle]);
+}
+
+void msk_muscle_set_output_name(const msk_muscle_set *s, int i, char *buf, size_t size)
+{
+    const msk_model *m = s->m;
+    const msk_muscle_set_layout *L = &s->L;
+    static const char *const per_muscle[MSK_MUSCLE_POINT_NOUT] = {
+        "fiber_length", "fiber_velocity", "tendon_force", "equilibrium_residual", "metabolic_rate"};
+    static const char *const per_coord[3] = {"muscle_torque", "passive_torque", "total_torque"};
+    if (i < L->muscle_torque)
+        snprintf(buf, size, "%s.%s", muscle_name(m, i / MSK_MUSCLE_POINT_NOUT), per_muscle[i % MSK_MUSCLE_POINT_NOUT]);
+    else if (i < L->metabolic_rate)
+        snprintf(buf, size, "%s.%s", coord_name(m, (i - L->muscle_torque) % L->ncoord),
+                 per_coord[(i - L->muscle_torque) / L->ncoord]);
+    else snprintf(buf, size, "metabolic_rate");
+}
+
+/* ---- data ------------------------------------------------------------------- */
+msk_muscle_set_data *msk_muscle_set_data_create(const msk_muscle_set *s)
+{
+    const msk_muscle_set_layout *L = &s->L;
+    msk_muscle_set_data *d = calloc(1, sizeof *d);
+    if (!d) return NULL;
+    d->factors = calloc(3 * (size_t)L->nbody, sizeof *d->factors);
+    d->lambda = calloc((size_t)L->nmuscle + 1, sizeof *d->lambda);
+    d->dlambda = calloc((size_t)L->nmuscle * MSK_MLP_MAX_IN + 1, sizeof *d->dlambda);
+    d->dk = calloc(3 * (size_t)L->nbody, sizeof *d->dk);
+    d->buf = calloc((size_t)L->noutput * (size_t)L->ninput, sizeof *d->buf);
+    d->all_factors = calloc(3 * (size_t)L->nbody, sizeof *d->all_factors);
+    if (!d->factors || !d->lambda || !d->dlambda || !d->dk || !d->buf || !d->all_factors) {
+        msk_muscle_set_data_destroy(d);
+        return NULL;
+    }
+    return d;
+}
+
+void msk_muscle_set_data_destroy(msk_muscle_set_data *d)
+{
+    if (!d) return;
+    free(d->factors);
+    free(d->lambda);
+    free(d->dlambda);
+    free(d->dk);
+    free(d->buf);
+    free(d->all_factors);
+    free(d);
+}
+
+/* ---- scaling: lambda and k_mass, cached for the same factors ------------------ */
+static void update_scaling(const msk_muscle_set *s, msk_muscle_set_data *d, const double *factors)
+{
+    const msk_model *m = s->m;
+    size_t nf = 3 * (size_t)m->nbody;
+    if (d->scaling_valid && !memcmp(d->factors, factors, nf * sizeof *factors)) return;
+    for (int i = 0; i < m->nmuscle; i++) {
+        const set_muscle *mu = &s->mus[i];
+        double x[MSK_MLP_MAX_IN], g[MSK_MLP_MAX_IN];
+        for (int k = 0; k < mu->nin; k++) x[k] = k < mu->nfactor ? factors[3 + mu->col[k] - s->L.scale] : 0.0;
+        double l = msk_mlp_gradient(mu->net, x, g);
+        d->lambda[i] = l / mu->l0;
+        for (int k = 0; k < mu->nfactor; k++) d->dlambda[i * MSK_MLP_MAX_IN + k] = g[k] / mu->l0;
+    }
+    double sum = 0.0;
+    for (int b = 1; b < m->nbody; b++) {
+        const double *f = factors + 3 * b;
+        double m0 = m->bodies[b].mass / s->mass0;
+        sum += m0 * f[0] * f[1] * f[2];
+        d->dk[3 * (b - 1)] = m0 * f[1] * f[2];
+        d->dk[3 * (b - 1) + 1] = m0 * f[0] * f[2];
+        d->dk[3 * (b - 1) + 2] = m0 * f[0] * f[1];
+    }
+    d->k_mass = sum;
+    memcpy(d->factors, factors, nf * sizeof *factors);
+    d->scaling_valid = 1;
+}
+
+void msk_muscle_set_scaling(const msk_muscle_set *s, msk_muscle_set_data *d, const double *factors,
+                            double *lambda, double *k_mass, double *dlambda, double *dk)
+{
+    const msk_muscle_set_layout *L = &s->L;
+    int nf = 3 * (L->nbody - 1);
+    update_scaling(s, d, factors);
+    if (lambda) memcpy(lambda, d->lambda, sizeof *lambda * (size_t)L->nmuscle);
+    if (k_mass) *k_mass = d->k_mass;
+    if (dk) memcpy(dk, d->dk, sizeof *dk * (size_t)nf);
+    if (!dlambda) return;
+    memset(dlambda, 0, sizeof *dlambda * (size_t)L->nmuscle * nf);
+    for (int i = 0; i < L->nmuscle; i++)
+        for (int k = 0; k < s->mus[i].nfactor; k++)
+            dlambda[(size_t)i * nf + s->mus[i].col[k] - L->scale] = d->dlambda[i * MSK_MLP_MAX_IN + k];
+}
+
+/* ---- evaluation ---------------------------------------------------------------- */
+typedef struct muscle_geometry {
+    double l, v;
+    double R[MSK_MLP_MAX_IN], dl_ds[MSK_MLP_MAX_IN];
+    double dR_dq[MSK_MLP_MAX_IN * MSK_MLP_MAX_IN], dR_ds[MSK_MLP_MAX_IN * MSK_MLP_MAX_IN];
+    double dv_dq[MSK_MLP_MAX_IN], dv_ds[MSK_MLP_MAX_IN];
+} muscle_geometry;
+
+/* l_mt, R = -dl/dq and v_mt = -R^T qdot from the network at (s, q); with
+ * second derivatives the v_mt derivatives too. */
+static void network_geometry(const set_muscle *mu, const msk_muscle_set_layout *L, const double *x_in, int second,
+                             muscle_geometry *g)
+{
+    double x[MSK_MLP_MAX_IN];
+    const double *factors = x_in + L->scale;
+    for (int k = 0; k < mu->nin; k++) x[k] = k < mu->nfactor ? factors[mu->col[k] - L->scale] : x_in[mu->col[k]];
+    g->l = msk_mlp_geometry(mu->net, x, g->R, g->dl_ds, second ? g->dR_dq : NULL, second ? g->dR_ds : NULL);
+    const double *qdot = x_in + L->qdot;
+    g->v = 0.0;
+    for (int j = 0; j < mu->ncm; j++) g->v -= g->R[j] * qdot[mu->coord[j]];
+    if (!second) return;
+    for (int k = 0; k < mu->ncm; k++) {
+        double t = 0.0;
+        for (int j = 0; j < mu->ncm; j++) t -= g->dR_dq[j * mu->ncm + k] * qdot[mu->coord[j]];
+        g->dv_dq[k] = t;
+    }
+    for (int f = 0; f < mu->nfactor; f++) {
+        double t = 0.0;
+        for (int j = 0; j < mu->ncm; j++) t -= g->dR_ds[j * mu->nfactor + f] * qdot[mu->coord[j]];
+        g->dv_ds[f] = t;
+    }
+}
+
+/* Row buffer += c * d(local input li)/d(global inputs). */
+static void chain_local(const msk_muscle_set *s, const msk_muscle_set_data *d, int i, const muscle_geometry *g,
+                        int li, double c, double *row)
+{
+    const msk_muscle_set_layout *L = &s->L;
+    const set_muscle *mu = &s->mus[i];
+    switch (li) {
+    case MSK_MP_ACTIVATION: row[L->activation + i] += c; break;
+    case MSK_MP_TENDON_FORCE: row[L->tendon_force + i] += c; break;
+    case MSK_MP_TENDON_FORCE_RATE: row[L->tendon_force_rate + i] += c; break;
+    case MSK_MP_VOLUME: row[L->volume + i] += c; break;
+    case MSK_MP_LENGTH:
+        for (int k = 0; k < mu->ncm; k++) row[L->q + mu->coord[k]] -= c * g->R[k];
+        for (int f = 0; f < mu->nfactor; f++) row[mu->col[f]] += c * g->dl_ds[f];
+        break;
+    case MSK_MP_VELOCITY:
+        for (int k = 0; k < mu->ncm; k++) {
+            row[L->q + mu->coord[k]] += c * g->dv_dq[k];
+            row[L->qdot + mu->coord[k]] -= c * g->R[k];
+        }
+        for (int f = 0; f < mu->nfactor; f++) row[mu->col[f]] += c * g->dv_ds[f];
+        break;
+    case MSK_MP_LAMBDA:
+        for (int f = 0; f < mu->nfactor; f++) row[mu->col[f]] += c * d->dlambda[i * MSK_MLP_MAX_IN + f];
+        break;
+    case MSK_MP_KMASS:
+        for (int f = 0; f < 3 * (L->nbody - 1); f++) row[L->scale + f] += c * d->dk[f];
+        break;
+    }
+}
+
+static double *row_of(const msk_muscle_set *s, msk_muscle_set_data *d, int r)
+{
+    return d->buf + (size_t)r * s->L.ninput;
+}
+
+/* Torque rows of muscle i: tau_j += R_j F_T; with derivatives
+ * R_j dF_T + F_T dR_j. */
+static void muscle_torques(const msk_muscle_set *s, msk_muscle_set_data *d, int i, const muscle_geometry *g,
+                           double force, double *out, int with_jac)
+{
+    const msk_muscle_set_layout *L = &s->L;
+    const set_muscle *mu = &s->mus[i];
+    const double *force_row = row_of(s, d, L->muscle + i * MSK_MUSCLE_POINT_NOUT + MSK_MP_FORCE);
+    int r0 = s->row_adr[L->muscle + i * MSK_MUSCLE_POINT_NOUT + MSK_MP_FORCE];
+    int r1 = s->row_adr[L->muscle + i * MSK_MUSCLE_POINT_NOUT + MSK_MP_FORCE + 1];
+    for (int j = 0; j < mu->ncm; j++) {
+        int c = mu->coord[j];
+        out[L->muscle_torque + c] += g->R[j] * force;
+        if (!with_jac) continue;
+        double *row = row_of(s, d, L->muscle_torque + c);
+        for (int e = r0; e < r1; e++) row[s->cols[e]] += g->R[j] * force_row[s->cols[e]];
+        for (int k = 0; k < mu->ncm; k++) row[L->q + mu->coord[k]] += force * g->dR_dq[j * mu->ncm + k];
+        for (int f = 0; f < mu->nfactor; f++) row[mu->col[f]] += force * g->dR_ds[j * mu->nfactor + f];
+    }
+}
+
+static void one_muscle(const msk_muscle_set *s, msk_muscle_set_data *d, int i, const double *x, double *out,
+                       int with_jac)
+{
+    const msk_muscle_set_layout *L = &s->L;
+    const set_muscle *mu = &s->mus[i];
+    muscle_geometry g;
+    network_geometry(mu, L, x, with_jac, &g);
+    double in[MSK_MUSCLE_POINT_NIN] = {x[L->activation + i], x[L->tendon_force + i], x[L->tendon_force_rate + i],
+                                       x[L->volume + i], g.l, g.v, d->lambda[i], d->k_mass};
+    double o[MSK_MUSCLE_POINT_NOUT], J[MSK_MUSCLE_POINT_NOUT * MSK_MUSCLE_POINT_NIN];
+    if (with_jac) muscle_point_tangent(&mu->p, in, o, J);
+    else muscle_point_value(&mu->p, in, o, NULL);
+    for (int k = 0; k < MSK_MUSCLE_POINT_NOUT; k++) out[L->muscle + i * MSK_MUSCLE_POINT_NOUT + k] = o[k];
+    out[L->metabolic_rate] += o[MSK_MP_METABOLIC_RATE];
+    if (with_jac)
+        for (int k = 0; k < MSK_MUSCLE_POINT_NOUT; k++) {
+            double *row = row_of(s, d, L->muscle + i * MSK_MUSCLE_POINT_NOUT + k);
+            for (int li = 0; li < MSK_MUSCLE_POINT_NIN; li++)
+                if (point_depends[k] & BIT(li)) chain_local(s, d, i, &g, li, J[k * MSK_MUSCLE_POINT_NIN + li], row);
+        }
+    muscle_torques(s, d, i, &g, o[MSK_MP_FORCE], out, with_jac);
+}
+
+/* Passive torque of coordinate j (limit torque where tabulated, plus the
+ * mtp spring-damper) and the totals. */
+static void joint_torques(const msk_muscle_set *s, msk_muscle_set_data *d, const double *x, double *out,
+                          int with_jac)
+{
+    const msk_muscle_set_layout *L = &s->L;
+    for (int j = 0; j < L->ncoord; j++) {
+        double q = x[L->q + j], qd = x[L->qdot + j], tq = 0.0, tqd = 0.0, a, b, tau = 0.0;
+        if (s->limits[j].line > 0) {
+            tau += msk_passive_limit_torque(&s->limits[j], q, qd, &a, &b);
+            tq += a;
+            tqd += b;
+        }
+        if (s->is_mtp[j]) {
+            tau += msk_passive_spring_torque(&s->mtp, q, qd, &a, &b);
+            tq += a;
+            tqd += b;
+        }
+        out[L->passive_torque + j] = tau;
+        out[L->total_torque + j] = tau + (s->is_mtp[j] ? 0.0 : out[L->muscle_torque + j]);
+        if (!with_jac) continue;
+        double *prow = row_of(s, d, L->passive_torque + j), *trow = row_of(s, d, L->total_torque + j);
+        prow[L->q + j] += tq;
+        prow[L->qdot + j] += tqd;
+        trow[L->q + j] += tq;
+        trow[L->qdot + j] += tqd;
+        if (s->is_mtp[j]) continue;
+        const double *mrow = row_of(s, d, L->muscle_torque + j);
+        for (int e = s->row_adr[L->muscle_torque + j]; e < s->row_adr[L->muscle_torque + j + 1]; e++)
+            trow[s->cols[e]] += mrow[s->cols[e]];
+    }
+}
+
+/* The metabolic row is the sum of the muscles' rows; then every row's
+ * pattern entries are gathered and the buffer cleared again. */
+static void gather(const msk_muscle_set *s, msk_muscle_set_data *d, double *jac)
+{
+    const msk_muscle_set_layout *L = &s->L;
+    double *met = row_of(s, d, L->metabolic_rate);
+    for (int i = 0; i < L->nmuscle; i++) {
+        int r = L->muscle + i * MSK_MUSCLE_POINT_NOUT + MSK_MP_METABOLIC_RATE;
+        const double *row = row_of(s, d, r);
+        for (int e = s->row_adr[r]; e < s->row_adr[r + 1]; e++) met[s->cols[e]] += row[s->cols[e]];
+    }
+    for (int e = 0; e < L->nnz; e++) {
+        double *v = &d->buf[(size_t)s->rows[e] * L->ninput + s->cols[e]];
+        jac[e] = *v;
+        *v = 0.0;
+    }
+}
+
+void msk_muscle_set_eval(const msk_muscle_set *s, msk_muscle_set_data *d, const double *x, double *out,
+                         double *jac)
+{
+    const msk_muscle_set_layout *L = &s->L;
+    double *f = d->all_factors;
+    f[0] = f[1] = f[2] = 1.0;
+    memcpy(f + 3, x + L->scale, sizeof(double) * 3 * (size_t)(L->nbody - 1));
+    update_scaling(s, d, f);
+    for (int r = L->muscle_torque; r < L->noutput; r++) out[r] = 0.0;
+    for (int i = 0; i < L->nmuscle; i++) one_muscle(s, d, i, x, out, jac != NULL);
+    joint_torques(s, d, x, out, jac != NULL);
+    if (jac) gather(s, d, jac);
+}

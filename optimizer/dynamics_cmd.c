@@ -10,27 +10,10 @@
 #include "msk/osim.h"
 #include "msk/skeleton.h"
 #include "msk/tsv.h"
+#include "table_io.h"
 
-/* Input column c of the table -> skeleton input index, or an error naming the
- * column (msk_tsv_read has refused duplicate columns). */
-static int map_columns(const msk_skeleton *sk, const msk_tsv *t, int *input, msk_error *err)
-{
-    msk_skeleton_layout L;
-    msk_skeleton_get_layout(sk, &L);
-    char name[256];
-    for (int c = 0; c < t->ncol; c++) {
-        input[c] = -1;
-        for (int i = 0; i < L.ninput && input[c] < 0; i++) {
-            msk_skeleton_input_name(sk, i, name, sizeof name);
-            if (!strcmp(name, t->header[c])) input[c] = i;
-        }
-        if (input[c] < 0)
-            return msk_error_set(err, "%s:1: unknown column '%s' (expected <coordinate>, <coordinate>.speed, "
-                                 "<coordinate>.acceleration or scale.<body>.x|y|z of the model)",
-                                 t->name, t->header[c]);
-    }
-    return MSK_OK;
-}
+static void input_name(const void *sk, int i, char *buf, size_t size) { msk_skeleton_input_name(sk, i, buf, size); }
+static void output_name(const void *sk, int i, char *buf, size_t size) { msk_skeleton_output_name(sk, i, buf, size); }
 
 /* One row into q, qdot, qddot (missing 0) and factors (missing 1). */
 static int read_row(const msk_skeleton *sk, const msk_tsv *t, int r, const int *input, double *x,
@@ -53,32 +36,6 @@ static int read_row(const msk_skeleton *sk, const msk_tsv *t, int r, const int *
         factors[3 + input[c] - L.scale] = v;
     }
     return MSK_OK;
-}
-
-static void write_header(FILE *f, const msk_skeleton *sk, int n, void (*name)(const msk_skeleton *, int, char *, size_t))
-{
-    char buf[256];
-    for (int i = 0; i < n; i++) {
-        name(sk, i, buf, sizeof buf);
-        fprintf(f, "%s%s", i ? "\t" : "", buf);
-    }
-    fputc('\n', f);
-}
-
-static void write_jacobian_rows(FILE *f, const msk_skeleton *sk, int row, const double *jac)
-{
-    msk_skeleton_layout L;
-    msk_skeleton_get_layout(sk, &L);
-    char on[256], in[256];
-    for (int o = 0; o < L.noutput; o++) {
-        msk_skeleton_output_name(sk, o, on, sizeof on);
-        for (int i = 0; i < L.ninput; i++) {
-            double v = jac[(size_t)o * L.ninput + i];
-            if (v == 0.0) continue;
-            msk_skeleton_input_name(sk, i, in, sizeof in);
-            fprintf(f, "%d\t%s\t%s\t%.17g\n", row + 1, on, in, v);
-        }
-    }
 }
 
 typedef struct command_state {
@@ -129,7 +86,9 @@ static int command_setup(const dynamics_command_args *a, command_state *s, msk_e
     if (a->jacobian) s->jac = calloc((size_t)L.noutput * (size_t)L.ninput, sizeof *s->jac);
     if (!s->data || !s->input || !s->x || !s->factors || !s->out || (a->jacobian && !s->jac))
         return msk_error_set(err, "out of memory");
-    return map_columns(s->sk, s->table, s->input, err);
+    return table_map_columns(s->table, L.ninput, input_name, s->sk,
+                             "<coordinate>, <coordinate>.speed, <coordinate>.acceleration or "
+                             "scale.<body>.x|y|z of the model", s->input, err);
 }
 
 int dynamics_command(const dynamics_command_args *a, FILE *out, msk_error *err)
@@ -144,15 +103,14 @@ int dynamics_command(const dynamics_command_args *a, FILE *out, msk_error *err)
     msk_skeleton_layout L;
     if (status == MSK_OK) {
         msk_skeleton_get_layout(s.sk, &L);
-        write_header(out, s.sk, L.noutput, msk_skeleton_output_name);
+        table_write_header(out, L.noutput, output_name, s.sk);
     }
     for (int r = 0; status == MSK_OK && r < s.table->nrow; r++) {
         status = read_row(s.sk, s.table, r, s.input, s.x, s.factors, err);
         if (status) break;
         msk_skeleton_eval(s.sk, s.data, s.x + L.q, s.x + L.qdot, s.x + L.qddot, s.factors, s.out, s.jac);
-        for (int i = 0; i < L.noutput; i++) fprintf(out, "%s%.17g", i ? "\t" : "", s.out[i]);
-        fputc('\n', out);
-        if (jf) write_jacobian_rows(jf, s.sk, r, s.jac);
+        table_write_row(out, L.noutput, s.out);
+        if (jf) table_write_jacobian(jf, r, L.noutput, L.ninput, NULL, NULL, 0, s.jac, output_name, input_name, s.sk);
     }
     if (status == MSK_OK && s.jfile) {
         status = msk_atomic_commit(s.jfile, err);

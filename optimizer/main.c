@@ -20,6 +20,7 @@
 
 #include "capacity.h"
 #include "dynamics_cmd.h"
+#include "muscles_cmd.h"
 #include "msk/cli.h"
 #include "msk/osim.h"
 #include "msk/plan.h"
@@ -30,7 +31,7 @@
 
 enum {
     OPT_MODEL, OPT_WEIGHTS, OPT_SCALES, OPT_VOLUMES, OPT_OUT, OPT_POSES, OPT_MUSCLE_PARAMETERS,
-    OPT_INPUT, OPT_CONTACT, OPT_SHAPE, OPT_JACOBIAN, OPT_SPHERES,
+    OPT_INPUT, OPT_CONTACT, OPT_SHAPE, OPT_JACOBIAN, OPT_SPHERES, OPT_GAIT, OPT_JOINT_LIMITS,
     OPT_PAPER, OPT_ALLOW_EXTRAPOLATION, /* flags */
     NOPT
 };
@@ -38,7 +39,8 @@ enum {
 
 static const char *const option_names[NOPT] = {
     "--model", "--weights", "--scales", "--volumes", "--out", "--poses", "--muscle-parameters",
-    "--input", "--contact", "--shape", "--jacobian", "--spheres", "--paper", "--allow-extrapolation",
+    "--input", "--contact", "--shape", "--jacobian", "--spheres", "--gait", "--joint-limits", "--paper",
+    "--allow-extrapolation",
 };
 
 static const char *shared_dir(void)
@@ -409,6 +411,18 @@ static int run_dynamics(const char *const *opt, msk_error *err)
     return dynamics_command(&a, stdout, err) ? MSK_EXIT_ERROR : 0;
 }
 
+static int run_muscles(const char *const *opt, msk_error *err)
+{
+    char params[4096], limits[4096];
+    snprintf(params, sizeof params, "%s/reference/muscle_parameters.tsv", shared_dir());
+    snprintf(limits, sizeof limits, "%s/reference/joint_limit_torques.tsv", shared_dir());
+    muscles_command_args a = {opt[OPT_MODEL], opt[OPT_WEIGHTS], opt[OPT_INPUT], opt[OPT_GAIT], opt[OPT_JACOBIAN],
+                              opt[OPT_MUSCLE_PARAMETERS] ? opt[OPT_MUSCLE_PARAMETERS] : params,
+                              opt[OPT_JOINT_LIMITS] ? opt[OPT_JOINT_LIMITS] : limits,
+                              opt[OPT_ALLOW_EXTRAPOLATION] != NULL};
+    return muscles_command(&a, stdout, err) ? MSK_EXIT_ERROR : 0;
+}
+
 static const msk_cli_command commands[] = {
     {"capacity",
      "--model M.osim --weights weights/NAME/ [--scales S.tsv] [--volumes V.tsv] [--paper] [--poses 20] "
@@ -421,12 +435,18 @@ static const msk_cli_command commands[] = {
      "[--jacobian J.tsv] [--spheres S.tsv]",
      BIT(OPT_MODEL) | BIT(OPT_INPUT) | BIT(OPT_CONTACT) | BIT(OPT_SHAPE) | BIT(OPT_JACOBIAN) | BIT(OPT_SPHERES),
      BIT(OPT_MODEL) | BIT(OPT_INPUT), run_dynamics},
+    {"muscles",
+     "--model M.osim --weights weights/NAME/ --input IN.tsv [--gait sprint|running] [--jacobian J.tsv] "
+     "[--muscle-parameters F.tsv] [--joint-limits F.tsv] [--allow-extrapolation]",
+     BIT(OPT_MODEL) | BIT(OPT_WEIGHTS) | BIT(OPT_INPUT) | BIT(OPT_GAIT) | BIT(OPT_JACOBIAN) |
+         BIT(OPT_MUSCLE_PARAMETERS) | BIT(OPT_JOINT_LIMITS) | BIT(OPT_ALLOW_EXTRAPOLATION),
+     BIT(OPT_MODEL) | BIT(OPT_WEIGHTS) | BIT(OPT_INPUT), run_muscles},
 };
 
 int main(int argc, char **argv)
 {
     static const msk_cli cli = {
-        "optimizer", NOPT, option_names, BIT(OPT_PAPER) | BIT(OPT_ALLOW_EXTRAPOLATION), commands, 2,
+        "optimizer", NOPT, option_names, BIT(OPT_PAPER) | BIT(OPT_ALLOW_EXTRAPOLATION), commands, 3,
         "capacity: maximal isometric hip, knee and ankle moments (both directions, --poses poses across the "
         "sampling range) from the vetted networks (Ipopt), the reference geometry (Ipopt) and in closed form; "
         "--paper adds uniform 0.85 / 1.15 and the paper's sprint- and marathon-optimised segment factors "
@@ -435,6 +455,10 @@ int main(int argc, char **argv)
         "dynamics: the skeleton's inverse dynamics with foot-ground contact (msk/skeleton.h) on every row of "
         "IN.tsv: generalised forces, ground reaction forces and moments per foot, body origins, body mass and "
         "height, %.17g, on stdout; --jacobian writes every non-zero derivative (row output input value). "
-        "Spheres from $MSK_SHARED/reference/contact_spheres.tsv unless --spheres.\n"};
+        "Spheres from $MSK_SHARED/reference/contact_spheres.tsv unless --spheres.\n"
+        "muscles: the predictive simulations' muscles on every row of IN.tsv with the vetted networks as "
+        "geometry: per muscle fibre length and velocity, tendon force, equilibrium residual and metabolic rate "
+        "(De Groote 2016 implicit, smoothed Bhargava 2004), per coordinate muscle, passive and total torques; "
+        "--jacobian writes every non-zero derivative. --gait picks the mtp spring-damper.\n"};
     return msk_cli_main(&cli, argc, argv);
 }

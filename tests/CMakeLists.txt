@@ -203,3 +203,9 @@ set_tests_properties(dynamics_cli PROPERTIES ENVIRONMENT "MSK_SHARED=${MSK_SHARE
 # test_skeleton_simbody: the core skeleton against the validator's Simbody
 # system (validator_core: C++, linked with the C++ driver).
 target_link_libraries(test_skeleton_simbody PRIVATE validator_core)
+
+# test_muscle_set: the predictive simulations' muscles with the committed
+# vetted networks (loaded through optimizer_core's cap_networks_load).
+target_link_libraries(test_muscle_set PRIVATE optimizer_core)
+target_compile_definitions(test_muscle_set PRIVATE
+                           MSK_WEIGHTS_DEFAULT="${CMAKE_SOURCE_DIR}/weights/Hamner_modified")

@@ -26,3 +26,8 @@ if(TARGET validator_core)
   add_executable(bench_skeleton bench_skeleton.c)
   target_link_libraries(bench_skeleton PRIVATE validator_core msk)
 endif()
+
+# bench_muscles: time per point of the predictive simulations' muscles (92
+# networks, muscle equations, metabolics, torques), values and Jacobian.
+add_executable(bench_muscles bench_muscles.c)
+target_link_libraries(bench_muscles PRIVATE optimizer_core msk)

@@ -61,8 +61,16 @@ static void check_geometry_view(const msk_mlp *n, const double *x)
     TEST_CHECK(l == lg, "geometry l differs");
     for (int k = 0; k < nc; k++) {
         TEST_CHECK(R[k] == -g[ns + k], "R[%d] != -dl/dq", k);
-        for (int c = 0; c < nc; c++) TEST_CHECK(dRq[k * nc + c] == -h[(ns + k) * nin + ns + c], "dR/dq");
-        for (int s = 0; s < ns; s++) TEST_CHECK(dRs[k * ns + s] == -h[(ns + k) * nin + s], "dR/ds");
+        /* the geometry builds only the coordinate rows, in another order:
+           equal to rounding */
+        for (int c = 0; c < nc; c++) {
+            double e = -h[(ns + k) * nin + ns + c];
+            TEST_CHECK(fabs(dRq[k * nc + c] - e) <= 1e-12 * (1 + fabs(e)), "dR/dq %.17g vs %.17g", dRq[k * nc + c], e);
+        }
+        for (int s = 0; s < ns; s++) {
+            double e = -h[(ns + k) * nin + s];
+            TEST_CHECK(fabs(dRs[k * ns + s] - e) <= 1e-12 * (1 + fabs(e)), "dR/ds %.17g vs %.17g", dRs[k * ns + s], e);
+        }
     }
     for (int s = 0; s < ns; s++) TEST_CHECK(dls[s] == g[s], "dl/ds[%d]", s);
 }

@@ -440,19 +440,67 @@ double msk_mlp_hessian(const msk_mlp *n, const double *x, double *grad, double *
     return n->out_mean + n->out_scale * y;
 }
 
+/* Dot product of two padded vectors of len (a multiple of LANES). */
+static inline double dot_lanes(const double *restrict a, const double *restrict b, int len)
+{
+    lane_vector acc = {0};
+    for (int j = 0; j < len; j += LANES) acc += load_lanes(a + j) * load_lanes(b + j);
+    double s[LANES], t = 0.0;
+    memcpy(s, &acc, sizeof s);
+    for (int k = 0; k < LANES; k++) t += s[k];
+    return t;
+}
+
+/* The coordinate rows of the Hessian in z (rows c = ns .. nin-1, all
+ * columns): H = W1^T diag(alpha) W1 + J2^T diag(beta) J2 with alpha =
+ * -2 u1 h1 d1, beta = -2 w3 h2 d2, J2 = W2 diag(d1) W1. J2 is built
+ * transposed, J2T[a] = P2^T (d1 o W1[:, a]), one matrix-vector product per
+ * input over the second layer's units; the rows are then dot products of
+ * padded vectors. */
+static void coordinate_hessian(const msk_mlp *n, const forward_state *f, const double *u1, double *rows)
+{
+    packed_view v = packed_of(n);
+    int nin = n->nin, ns = nin - n->ncoord, h1p = n->nh1_pad, h2p = n->nh2_pad;
+    double J2T[MSK_MLP_MAX_IN * MSK_MLP_MAX_HIDDEN] __attribute__((aligned(64)));
+    double xa[MSK_MLP_MAX_HIDDEN], wa[MSK_MLP_MAX_HIDDEN] __attribute__((aligned(64)));
+    double wb[MSK_MLP_MAX_HIDDEN] __attribute__((aligned(64)));
+    for (int a = 0; a < nin; a++) {
+        const double *w1a = v.p1 + (size_t)a * h1p;
+        for (int i = 0; i < n->nh1; i++) xa[i] = f->d1[i] * w1a[i];
+        gemv_columns(J2T + (size_t)a * h2p, NULL, v.p2, xa, n->nh1, h2p);
+    }
+    for (int c = ns; c < nin; c++) {
+        const double *w1c = v.p1 + (size_t)c * h1p, *j2c = J2T + (size_t)c * h2p;
+        for (int h = 0; h < h1p; h++) wa[h] = -2.0 * u1[h] * f->h1[h] * f->d1[h] * w1c[h];
+        for (int j = 0; j < h2p; j++) wb[j] = -2.0 * v.w3[j] * f->h2[j] * f->d2[j] * j2c[j];
+        double *row = rows + (size_t)(c - ns) * nin;
+        for (int b = 0; b < nin; b++)
+            row[b] = dot_lanes(wa, v.p1 + (size_t)b * h1p, h1p) + dot_lanes(wb, J2T + (size_t)b * h2p, h2p);
+    }
+}
+
 double msk_mlp_geometry(const msk_mlp *n, const double *x, double *moment_arms, double *dl_ds,
                         double *dR_dq, double *dR_ds)
 {
     int ns = n->nin - n->ncoord, nc = n->ncoord, nin = n->nin;
-    double grad[MSK_MLP_MAX_IN], hess[MSK_MLP_MAX_IN * MSK_MLP_MAX_IN], l;
-    if (dR_dq || dR_ds) l = msk_mlp_hessian(n, x, grad, hess);
-    else l = msk_mlp_gradient(n, x, grad);
+    forward_state f;
+    double grad[MSK_MLP_MAX_IN], u1[MSK_MLP_MAX_HIDDEN] __attribute__((aligned(64)));
+    double y = forward(n, x, &f);
+    backward(n, &f, u1, grad);
     for (int k = 0; k < nc; k++) moment_arms[k] = -grad[ns + k];
     if (dl_ds)
         for (int s = 0; s < ns; s++) dl_ds[s] = grad[s];
-    for (int k = 0; dR_dq && k < nc; k++)
-        for (int c = 0; c < nc; c++) dR_dq[k * nc + c] = -hess[(ns + k) * nin + ns + c];
-    for (int k = 0; dR_ds && k < nc; k++)
-        for (int s = 0; s < ns; s++) dR_ds[k * ns + s] = -hess[(ns + k) * nin + s];
-    return l;
+    if (dR_dq || dR_ds) {
+        double rows[MSK_MLP_MAX_IN * MSK_MLP_MAX_IN];
+        /* padded entries of u1 beyond nh1 are 0 (zero weights), so the
+           padded products vanish */
+        for (int h = n->nh1; h < n->nh1_pad; h++) u1[h] = 0.0;
+        coordinate_hessian(n, &f, u1, rows);
+        for (int k = 0; k < nc; k++) {
+            double sk = -n->out_scale / n->in_scale[ns + k];
+            for (int c = 0; dR_dq && c < nc; c++) dR_dq[k * nc + c] = sk * rows[k * nin + ns + c] / n->in_scale[ns + c];
+            for (int s = 0; dR_ds && s < ns; s++) dR_ds[k * ns + s] = sk * rows[k * nin + s] / n->in_scale[s];
+        }
+    }
+    return n->out_mean + n->out_scale * y;
 }

@@ -209,3 +209,19 @@ target_link_libraries(test_skeleton_simbody PRIVATE validator_core)
 target_link_libraries(test_muscle_set PRIVATE optimizer_core)
 target_compile_definitions(test_muscle_set PRIVATE
                            MSK_WEIGHTS_DEFAULT="${CMAKE_SOURCE_DIR}/weights/Hamner_modified")
+
+# test_contact_audit: the validator's contact audit (validator_audit): the
+# forward map and block Jacobian of the sprint model with ground contact, and
+# the network-vs-reference divergence on the committed networks, bounded so
+# that a perturbed network fails it.
+target_link_libraries(test_contact_audit PRIVATE validator_audit)
+target_compile_definitions(test_contact_audit PRIVATE
+                           MSK_WEIGHTS_DEFAULT="${CMAKE_SOURCE_DIR}/weights/Hamner_modified")
+set_tests_properties(test_contact_audit PROPERTIES TIMEOUT 300)
+
+# optimizer muscles: against an independent numpy evaluation, the Jacobian
+# file, bad input.
+add_test(NAME muscles_cli
+         COMMAND ${BASH} ${CMAKE_CURRENT_SOURCE_DIR}/muscles_cli.sh $<TARGET_FILE:optimizer>
+                 $<TARGET_FILE:trainer> ${CMAKE_SOURCE_DIR}/weights/Hamner_modified)
+set_tests_properties(muscles_cli PROPERTIES ENVIRONMENT "MSK_SHARED=${MSK_SHARED}")

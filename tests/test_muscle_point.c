@@ -179,13 +179,27 @@ static void terms_by_formula(void)
     double h = (A + M + S) / mass;
     h += (1 - h) * (0.5 + 0.5 * tanh(10 * (1 - h)));
     double edot = h * mass + W;
+    static const char *const names[] = {
+        "lTn = ln(5 (fT + 0.25))/35 + 0.995", "lM = sqrt((l_mt - lT)^2 + (l_opt' sin a0)^2)",
+        "cos_a = (l_mt - lT)/lM", "vT = l_ts' dfT/(7 exp(35 (lTn - 0.995)))", "vM = (v_mt - vT) cos_a",
+        "fl (three Gaussians of lMn)", "fv = -0.3183 asinh(-8.149 vMn - 0.3741) + 0.8856",
+        "fpas = (exp(4 (lMn - 1)/0.6) - 0.00483)/53.598", "fact = a fl fv + 0.01 vMn",
+        "residual = (fact + fpas) cos_a - fT", "F_T = fT F_iso', F_iso' = F_iso k_mass c_m/lambda",
+        "A = m (40 uS + 133 uF)", "M = m lMn (74 uS + 111 uF)", "S = -al vM, less E0 if E0 < 0",
+        "W = -F_act vM (1 - p)", "h = floor((A + M + S)/m)", "Edot = h m + W"};
     double pairs[][2] = {{t.ltn, ltn}, {t.lm, lm}, {t.cos_a, ca}, {t.vt, vt}, {t.vm, vm}, {t.fl, fl}, {t.fv, fv},
                          {t.fpas, fpas}, {t.fact, fact}, {t.residual, res}, {t.tendon_force, ft * fiso},
                          {t.activation_heat, A}, {t.maintenance_heat, M}, {t.shortening_heat, S}, {t.work, W},
                          {t.h, h}, {t.rate, edot}, {out[MSK_MP_METABOLIC_RATE], edot}, {out[MSK_MP_RESIDUAL], res}};
     double worst = 0;
-    for (size_t i = 0; i < sizeof pairs / sizeof pairs[0]; i++)
+    printf("a %.2f, fT %.2f, dfT %.1f /s, c_m %.2f, l_mt %.2f m, v_mt %.2f m/s, lambda %.2f, k_mass %.2f:\n", a, ft,
+           dft, cm, lmt, vmt, lam, km);
+    printf("| term | msk_muscle_point | written out again |\n|---|---|---|\n");
+    for (size_t i = 0; i < sizeof pairs / sizeof pairs[0]; i++) {
         worst = fmax(worst, fabs(pairs[i][0] - pairs[i][1]) / fmax(1.0, fabs(pairs[i][1])));
+        if (i < sizeof names / sizeof names[0])
+            printf("| %s | %.12g | %.12g |\n", names[i], pairs[i][0], pairs[i][1]);
+    }
     printf("%zu terms against the formulas written out again: max relative difference %.2e\n",
            sizeof pairs / sizeof pairs[0], worst);
     CHECK(worst < 1e-13);

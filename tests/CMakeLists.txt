@@ -225,3 +225,8 @@ add_test(NAME muscles_cli
          COMMAND ${BASH} ${CMAKE_CURRENT_SOURCE_DIR}/muscles_cli.sh $<TARGET_FILE:optimizer>
                  $<TARGET_FILE:trainer> ${CMAKE_SOURCE_DIR}/weights/Hamner_modified)
 set_tests_properties(muscles_cli PROPERTIES ENVIRONMENT "MSK_SHARED=${MSK_SHARED}")
+
+# test_predict: the predictive simulation's NLP derivatives on a small mesh.
+target_link_libraries(test_predict PRIVATE optimizer_core)
+target_compile_definitions(test_predict PRIVATE
+                           MSK_WEIGHTS_DEFAULT="${CMAKE_SOURCE_DIR}/weights/Hamner_modified")

@@ -6,7 +6,8 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 
 add_library(optimizer_core STATIC nlp.c vetted.c capacity.c muscle_params.c dynamics_cmd.c
-                           muscles_cmd.c table_io.c predict.c predict_guess.c)
+                           muscles_cmd.c table_io.c predict.c predict_guess.c
+                           predict_run.c predict_output.c)
 target_include_directories(optimizer_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(optimizer_core PUBLIC msk PkgConfig::IPOPT m)
 

@@ -21,6 +21,7 @@
 #include "capacity.h"
 #include "dynamics_cmd.h"
 #include "muscles_cmd.h"
+#include "predict_run.h"
 #include "msk/cli.h"
 #include "msk/osim.h"
 #include "msk/plan.h"
@@ -32,6 +33,7 @@
 enum {
     OPT_MODEL, OPT_WEIGHTS, OPT_SCALES, OPT_VOLUMES, OPT_OUT, OPT_POSES, OPT_MUSCLE_PARAMETERS,
     OPT_INPUT, OPT_CONTACT, OPT_SHAPE, OPT_JACOBIAN, OPT_SPHERES, OPT_GAIT, OPT_JOINT_LIMITS,
+    OPT_TASK, OPT_MESH, OPT_GUESS, OPT_THREADS, OPT_MAX_ITER, OPT_RESUME,
     OPT_PAPER, OPT_ALLOW_EXTRAPOLATION, /* flags */
     NOPT
 };
@@ -39,8 +41,8 @@ enum {
 
 static const char *const option_names[NOPT] = {
     "--model", "--weights", "--scales", "--volumes", "--out", "--poses", "--muscle-parameters",
-    "--input", "--contact", "--shape", "--jacobian", "--spheres", "--gait", "--joint-limits", "--paper",
-    "--allow-extrapolation",
+    "--input", "--contact", "--shape", "--jacobian", "--spheres", "--gait", "--joint-limits",
+    "--task", "--mesh", "--guess", "--threads", "--max-iter", "--resume", "--paper", "--allow-extrapolation",
 };
 
 static const char *shared_dir(void)
@@ -423,6 +425,48 @@ static int run_muscles(const char *const *opt, msk_error *err)
     return muscles_command(&a, stdout, err) ? MSK_EXIT_ERROR : 0;
 }
 
+static int run_predict(const char *const *opt, msk_error *err)
+{
+    msk_model *g = msk_osim_read(opt[OPT_MODEL], err);
+    if (!g) return MSK_EXIT_ERROR;
+    predict_run_args a = {{PREDICT_SPRINT, 50, opt[OPT_MODEL], opt[OPT_WEIGHTS], shared_dir(), opt[OPT_GUESS], NULL,
+                           NULL, 0},
+                          opt[OPT_OUT], 0, opt[OPT_RESUME] != NULL};
+    double *factors = NULL, *c_m = NULL, v;
+    int status = MSK_EXIT_ERROR;
+    if (!strcmp(opt[OPT_TASK], "marathon")) a.cfg.task = PREDICT_MARATHON;
+    else if (strcmp(opt[OPT_TASK], "sprint")) {
+        msk_error_set(err, "--task: '%s' is not sprint or marathon", opt[OPT_TASK]);
+        goto done;
+    }
+    if (opt[OPT_MESH] && (status = msk_cli_count("optimizer predict", "--mesh", opt[OPT_MESH], 1, 1000, &v))) goto done;
+    if (opt[OPT_MESH]) a.cfg.mesh = (int)v;
+    if (opt[OPT_THREADS] && (status = msk_cli_count("optimizer predict", "--threads", opt[OPT_THREADS], 1, 1024, &v)))
+        goto done;
+    if (opt[OPT_THREADS]) a.cfg.threads = (int)v;
+    if (opt[OPT_MAX_ITER] && (status = msk_cli_count("optimizer predict", "--max-iter", opt[OPT_MAX_ITER], 1, 1e7, &v)))
+        goto done;
+    if (opt[OPT_MAX_ITER]) a.max_iter = (int)v;
+    status = MSK_EXIT_ERROR;
+    if (opt[OPT_SCALES]) {
+        if (!(factors = malloc(sizeof *factors * 3 * (size_t)g->nbody)) ||
+            msk_scale_read_tsv(g, opt[OPT_SCALES], factors, err))
+            goto done;
+        a.cfg.factors = factors;
+    }
+    if (opt[OPT_VOLUMES]) {
+        if (!(c_m = malloc(sizeof *c_m * (size_t)g->nmuscle)) || cap_read_volumes(g, opt[OPT_VOLUMES], c_m, err))
+            goto done;
+        a.cfg.c_m = c_m;
+    }
+    status = predict_run(&a, err) ? MSK_EXIT_ERROR : 0;
+done:
+    free(factors);
+    free(c_m);
+    msk_model_destroy(g);
+    return status;
+}
+
 static const msk_cli_command commands[] = {
     {"capacity",
      "--model M.osim --weights weights/NAME/ [--scales S.tsv] [--volumes V.tsv] [--paper] [--poses 20] "
@@ -441,12 +485,18 @@ static const msk_cli_command commands[] = {
      BIT(OPT_MODEL) | BIT(OPT_WEIGHTS) | BIT(OPT_INPUT) | BIT(OPT_GAIT) | BIT(OPT_JACOBIAN) |
          BIT(OPT_MUSCLE_PARAMETERS) | BIT(OPT_JOINT_LIMITS) | BIT(OPT_ALLOW_EXTRAPOLATION),
      BIT(OPT_MODEL) | BIT(OPT_WEIGHTS) | BIT(OPT_INPUT), run_muscles},
+    {"predict",
+     "--task sprint|marathon --model M.osim --weights weights/NAME/ [--scales S.tsv] [--volumes V.tsv] [--mesh 50] "
+     "[--guess MOTION.mot] [--threads N] [--max-iter K] [--resume] --out reports/NAME/predict/CASE/",
+     BIT(OPT_TASK) | BIT(OPT_MODEL) | BIT(OPT_WEIGHTS) | BIT(OPT_SCALES) | BIT(OPT_VOLUMES) | BIT(OPT_MESH) |
+         BIT(OPT_GUESS) | BIT(OPT_THREADS) | BIT(OPT_MAX_ITER) | BIT(OPT_RESUME) | BIT(OPT_OUT),
+     BIT(OPT_TASK) | BIT(OPT_MODEL) | BIT(OPT_WEIGHTS) | BIT(OPT_OUT), run_predict},
 };
 
 int main(int argc, char **argv)
 {
     static const msk_cli cli = {
-        "optimizer", NOPT, option_names, BIT(OPT_PAPER) | BIT(OPT_ALLOW_EXTRAPOLATION), commands, 3,
+        "optimizer", NOPT, option_names, BIT(OPT_PAPER) | BIT(OPT_ALLOW_EXTRAPOLATION) | BIT(OPT_RESUME), commands, 4,
         "capacity: maximal isometric hip, knee and ankle moments (both directions, --poses poses across the "
         "sampling range) from the vetted networks (Ipopt), the reference geometry (Ipopt) and in closed form; "
         "--paper adds uniform 0.85 / 1.15 and the paper's sprint- and marathon-optimised segment factors "
@@ -459,6 +509,9 @@ int main(int argc, char **argv)
         "muscles: the predictive simulations' muscles on every row of IN.tsv with the vetted networks as "
         "geometry: per muscle fibre length and velocity, tendon force, equilibrium residual and metabolic rate "
         "(De Groote 2016 implicit, smoothed Bhargava 2004), per coordinate muscle, passive and total torques; "
-        "--jacobian writes every non-zero derivative. --gait picks the mtp spring-damper.\n"};
+        "--jacobian writes every non-zero derivative. --gait picks the mtp spring-damper.\n"
+        "predict: the paper's predictive sprint or marathon (half gait cycle, Radau collocation, Ipopt) on the "
+        "vetted networks; OUT gets summary.json, motion.mot, grf.mot, states.sto and iterate.bin (saved every "
+        "10 iterations; --resume continues from it).\n"};
     return msk_cli_main(&cli, argc, argv);
 }

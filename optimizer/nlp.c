@@ -117,10 +117,17 @@ void nlp_eval_jac(const nlp *p, const double *x, double *jac)
 }
 
 /* ---- Ipopt callbacks ------------------------------------------------------ */
+/* What the Ipopt callbacks see (user data). */
+typedef struct solve_ctx {
+    const nlp *p;
+    const nlp_options *o;
+    int iterations;
+} solve_ctx;
+
 static Bool cb_f(Index n, Number *x, Bool new_x, Number *obj, UserDataPtr u)
 {
     (void)n, (void)new_x;
-    const nlp *p = u;
+    const nlp *p = ((const solve_ctx *)u)->p;
     *obj = p->obj ? p->obj(p->obj_ctx, x, NULL) : 0.0;
     return isfinite(*obj);
 }
@@ -128,7 +135,7 @@ static Bool cb_f(Index n, Number *x, Bool new_x, Number *obj, UserDataPtr u)
 static Bool cb_grad_f(Index n, Number *x, Bool new_x, Number *grad, UserDataPtr u)
 {
     (void)new_x;
-    const nlp *p = u;
+    const nlp *p = ((const solve_ctx *)u)->p;
     if (p->obj) p->obj(p->obj_ctx, x, grad);
     else memset(grad, 0, sizeof *grad * (size_t)n);
     return TRUE;
@@ -137,7 +144,7 @@ static Bool cb_grad_f(Index n, Number *x, Bool new_x, Number *grad, UserDataPtr 
 static Bool cb_g(Index n, Number *x, Bool new_x, Index m, Number *g, UserDataPtr u)
 {
     (void)n, (void)new_x;
-    nlp_eval_g(u, x, g);
+    nlp_eval_g(((const solve_ctx *)u)->p, x, g);
     for (int i = 0; i < m; i++)
         if (!isfinite(g[i])) return FALSE;
     return TRUE;
@@ -147,7 +154,7 @@ static Bool cb_jac(Index n, Number *x, Bool new_x, Index m, Index nele, Index *i
                    Number *values, UserDataPtr u)
 {
     (void)n, (void)new_x, (void)m;
-    const nlp *p = u;
+    const nlp *p = ((const solve_ctx *)u)->p;
     if (!values) {
         for (int k = 0; k < nele; k++) {
             irow[k] = p->jac_row[k];
@@ -168,14 +175,35 @@ static Bool cb_h(Index n, Number *x, Bool new_x, Number obj_factor, Index m, Num
     return FALSE; /* limited-memory Hessian: never called */
 }
 
-static int iterations_seen;
 static Bool cb_iter(Index alg_mod, Index iter, Number obj, Number inf_pr, Number inf_du, Number mu,
                     Number d_norm, Number reg, Number alpha_du, Number alpha_pr, Index ls, UserDataPtr u)
 {
-    (void)alg_mod, (void)obj, (void)inf_pr, (void)inf_du, (void)mu, (void)d_norm, (void)reg;
-    (void)alpha_du, (void)alpha_pr, (void)ls, (void)u;
-    iterations_seen = iter;
+    (void)alg_mod, (void)mu, (void)d_norm, (void)reg, (void)alpha_du, (void)alpha_pr, (void)ls;
+    solve_ctx *c = u;
+    c->iterations = iter;
+    if (c->o->iterate && !c->o->iterate(c->o->iterate_user, iter, obj, inf_pr, inf_du)) return FALSE;
     return TRUE;
+}
+
+/* "name=value,..." as Ipopt options: integers, numbers, else strings. */
+static void add_option_list(IpoptProblem ip, const char *list)
+{
+    if (!list) return;
+    char buf[1024];
+    snprintf(buf, sizeof buf, "%s", list);
+    for (char *sv = NULL, *t = strtok_r(buf, ",", &sv); t; t = strtok_r(NULL, ",", &sv)) {
+        char *eq = strchr(t, '=');
+        if (!eq) continue;
+        *eq = 0;
+        char *end;
+        long iv = strtol(eq + 1, &end, 10);
+        if (!*end) AddIpoptIntOption(ip, t, (int)iv);
+        else {
+            double dv = strtod(eq + 1, &end);
+            if (!*end) AddIpoptNumOption(ip, t, dv);
+            else AddIpoptStrOption(ip, t, eq + 1);
+        }
+    }
 }
 
 int nlp_solve(const nlp *p, const nlp_options *o, double *x, nlp_result *r, msk_error *err)
@@ -188,33 +216,17 @@ int nlp_solve(const nlp *p, const nlp_options *o, double *x, nlp_result *r, msk_
     AddIpoptStrOption(ip, "hessian_approximation", "limited-memory");
     AddIpoptStrOption(ip, "linear_solver", "mumps");
     AddIpoptStrOption(ip, "mu_strategy", "adaptive");
-    /* SR1 rather than BFGS updates: on the capacity problem (flat directions
-     * where a muscle's moment arm or f_L vanishes) BFGS needed up to 3000
-     * iterations at some poses, SR1 at most ~30 (all converged). */
-    AddIpoptStrOption(ip, "limited_memory_update_type", "sr1");
+    /* SR1 rather than BFGS updates by default: on the capacity problem (flat
+     * directions where a muscle's moment arm or f_L vanishes) BFGS needed up
+     * to 3000 iterations at some poses, SR1 at most ~30 (all converged). */
+    AddIpoptStrOption(ip, "limited_memory_update_type", o->bfgs ? "bfgs" : "sr1");
     AddIpoptStrOption(ip, "sb", "yes");
     AddIpoptIntOption(ip, "print_level", o->print_level);
     AddIpoptIntOption(ip, "max_iter", o->max_iter > 0 ? o->max_iter : 3000);
     AddIpoptNumOption(ip, "tol", o->tol > 0 ? o->tol : 1e-8);
     if (o->constr_viol_tol > 0) AddIpoptNumOption(ip, "constr_viol_tol", o->constr_viol_tol);
-    const char *extra = getenv("MSK_IPOPT_OPTIONS");
-    if (extra) {
-        char buf[512];
-        snprintf(buf, sizeof buf, "%s", extra);
-        for (char *sv = NULL, *t = strtok_r(buf, ",", &sv); t; t = strtok_r(NULL, ",", &sv)) {
-            char *eq = strchr(t, '=');
-            if (!eq) continue;
-            *eq = 0;
-            char *end;
-            long iv = strtol(eq + 1, &end, 10);
-            if (!*end) AddIpoptIntOption(ip, t, (int)iv);
-            else {
-                double dv = strtod(eq + 1, &end);
-                if (!*end) AddIpoptNumOption(ip, t, dv);
-                else AddIpoptStrOption(ip, t, eq + 1);
-            }
-        }
-    }
+    add_option_list(ip, o->ipopt_options);
+    add_option_list(ip, getenv("MSK_IPOPT_OPTIONS"));
     SetIntermediateCallback(ip, cb_iter);
     memcpy(x, p->x0, sizeof *x * (size_t)p->nx);
     double *g = malloc(sizeof *g * (size_t)(p->ng ? p->ng : 1));
@@ -224,14 +236,14 @@ int nlp_solve(const nlp *p, const nlp_options *o, double *x, nlp_result *r, msk_
     }
     struct timespec t0, t1;
     clock_gettime(CLOCK_MONOTONIC, &t0);
-    iterations_seen = 0;
+    solve_ctx ctx = {p, o, 0};
     double obj = 0;
-    int status = IpoptSolve(ip, x, g, &obj, NULL, NULL, NULL, (UserDataPtr)p);
+    int status = IpoptSolve(ip, x, g, &obj, NULL, NULL, NULL, (UserDataPtr)&ctx);
     clock_gettime(CLOCK_MONOTONIC, &t1);
     free(g);
     FreeIpoptProblem(ip);
     r->status = status;
-    r->iterations = iterations_seen;
+    r->iterations = ctx.iterations;
     r->objective = obj;
     r->seconds = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
     return MSK_OK;

@@ -52,11 +52,21 @@ typedef struct nlp {
     void *obj_ctx;
 } nlp;
 
+/* Called after every Ipopt iteration; returning 0 stops the solve
+ * (User_Requested_Stop). */
+typedef int (*nlp_iter_fn)(void *user, int iter, double obj, double inf_pr, double inf_du);
+
 typedef struct nlp_options {
     double tol;                  /* Ipopt tol (default 1e-8 when 0)         */
     double constr_viol_tol;      /* 0: Ipopt's default                      */
     int max_iter;                /* 0: 3000                                 */
     int print_level;             /* Ipopt print_level (0 silent)            */
+    int bfgs;                    /* limited-memory BFGS instead of SR1      */
+    /* more Ipopt options, "name=value,..." (as MSK_IPOPT_OPTIONS, which is
+       applied after them); NULL: none */
+    const char *ipopt_options;
+    nlp_iter_fn iterate;         /* NULL: none                              */
+    void *iterate_user;
 } nlp_options;
 
 typedef struct nlp_result {

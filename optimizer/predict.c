@@ -555,6 +555,8 @@ static void path_jac(void *ctx, const double *x, double *jac)
 {
     predict_problem *p = ctx;
     evaluate_nodes(p, x, 1);
+    /* Ipopt asks for the Jacobian at accepted iterates only */
+    memcpy(p->x_accepted, x, sizeof(double) * p->L.nx);
     for (int n = 1; n < p->L.nnode; n++) memcpy(jac + (size_t)(n - 1) * p->node_nnz, p->nodes[n].jac, sizeof(double) * p->node_nnz);
 }
 
@@ -873,8 +875,9 @@ static int allocate_work(predict_problem *p, msk_error *err)
     p->tw = calloc((size_t)p->nthread, sizeof *p->tw);
     p->nodes = calloc((size_t)L->nnode, sizeof *p->nodes);
     p->x_seen = calloc((size_t)L->nx, sizeof *p->x_seen);
+    p->x_accepted = calloc((size_t)L->nx, sizeof *p->x_accepted);
     p->scale = calloc((size_t)L->nx, sizeof *p->scale);
-    if (!p->tw || !p->nodes || !p->x_seen || !p->scale) return msk_error_set(err, "out of memory");
+    if (!p->tw || !p->nodes || !p->x_seen || !p->x_accepted || !p->scale) return msk_error_set(err, "out of memory");
     for (int t = 0; t < p->nthread; t++) {
         thread_work *w = &p->tw[t];
         w->sd = msk_skeleton_data_create(p->sk);
@@ -910,6 +913,14 @@ predict_problem *predict_create(const predict_config *c, msk_error *err)
     make_layout(p);
     if (build_node_pattern(p, err) || allocate_work(p, err)) goto fail;
     msk_muscle_set_scaling(p->ms, p->tw[0].md, p->factors, NULL, &p->k_mass, NULL, NULL);
+    {
+        thread_work *w = &p->tw[0];
+        double *z = calloc((size_t)p->L.nq, sizeof *z);
+        if (!z) { msk_error_set(err, "out of memory"); goto fail; }
+        msk_skeleton_eval(p->sk, w->sd, z, z, z, p->factors, w->skel_out, NULL);
+        p->height = w->skel_out[p->SL.height];
+        free(z);
+    }
     double *lo = malloc(sizeof(double) * p->L.nx), *hi = malloc(sizeof(double) * p->L.nx);
     double *x0 = malloc(sizeof(double) * p->L.nx);
     if (!lo || !hi || !x0) { free(lo); free(hi); free(x0); msk_error_set(err, "out of memory"); goto fail; }
@@ -944,6 +955,7 @@ void predict_destroy(predict_problem *p)
     }
     free(p->nodes);
     free(p->x_seen);
+    free(p->x_accepted);
     free(p->scale);
     free(p->node_row);
     free(p->node_col);
@@ -961,3 +973,40 @@ void predict_destroy(predict_problem *p)
 const nlp *predict_nlp(const predict_problem *p) { return &p->nlp; }
 const predict_layout *predict_get_layout(const predict_problem *p) { return &p->L; }
 double predict_physical(const predict_problem *p, const double *x, int i) { return x[i] * p->scale[i]; }
+const double *predict_accepted(const predict_problem *p) { return p->x_accepted; }
+
+void predict_summarise(predict_problem *p, const double *x, predict_summary *s)
+{
+    const predict_layout *L = &p->L;
+    evaluate_nodes(p, x, 0);
+    memset(s, 0, sizeof *s);
+    double tf = X(p, x, L->tf);
+    int e = state_var(p, L->nnode - 1, L->s_q + p->tx), st = state_var(p, 0, L->s_q + p->tx);
+    s->tf = tf;
+    s->step_length = X(p, x, e) - X(p, x, st);
+    s->speed = s->step_length / tf;
+    s->frequency = 1.0 / tf;
+    s->body_mass = 75.2 * p->k_mass;
+    s->height = p->height;
+    s->bmi = s->height > 0 ? s->body_mass / (s->height * s->height) : NAN;
+    double *terms = &s->J_metabolic;
+    for (int n = 1; n < L->nnode; n++) {
+        double wn = node_weight(p, n, tf);
+        s->J += wn * p->nodes[n].L;
+        for (int t = 0; t < 6; t++) terms[t] += wn * p->nodes[n].terms[t];
+    }
+    s->objective = objective(p, x, NULL);
+    /* spec 4: trapezoid over the 3N collocation times (the first, tau_1 h, on) */
+    double h = tf / L->N, em = 0, prev_t = 0, prev_e = 0;
+    for (int n = 1; n < L->nnode; n++) {
+        int k = (n - 1) / 3, j = (n - 1) % 3 + 1;
+        double t = h * (k + predict_tau[j]), ed = p->nodes[n].edot_total;
+        if (n > 1) em += 0.5 * (ed + prev_e) * (t - prev_t);
+        prev_t = t, prev_e = ed;
+    }
+    double t_first = h * predict_tau[1], t_last = tf;
+    s->energy_muscle = em;
+    s->energy_basal = 1.2 * s->body_mass * (t_last - t_first);
+    s->kcal_muscle = em * 42196 / s->step_length / 4183;
+    s->kcal = (em + s->energy_basal) * 42196 / s->step_length / 4183;
+}

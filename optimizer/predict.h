@@ -78,6 +78,9 @@ const predict_layout *predict_get_layout(const predict_problem *p);
 /* Physical value of variable i of the NLP vector x (scale applied). */
 double predict_physical(const predict_problem *p, const double *x, int i);
 
+/* The last iterate Ipopt accepted (where it last asked for a Jacobian). */
+const double *predict_accepted(const predict_problem *p);
+
 /* Quantities of a solution x for reports: speed D / tf (m/s), tf, step
  * length D, body mass 75.2 k_mass, the objective's terms (spec 6.5), the
  * metabolic energy per half cycle (J) and kcal for a marathon (spec 4). */

@@ -82,6 +82,7 @@ struct predict_problem {
     thread_work *tw;
     node_result *nodes;              /* nnode (node 0 unused)                 */
     double *x_seen;                  /* the x the node results are for        */
+    double *x_accepted;              /* the last x of a Jacobian: an iterate  */
     int have_results, have_jac;
     periodic_row *periodic;
     int nperiodic;

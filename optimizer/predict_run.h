@@ -1,0 +1,30 @@
+/* predict_run.h - `optimizer predict`: one predictive simulation solved and
+ * written to a folder.
+ *
+ * OUT/ gets iterate.bin (the current iterate, every 10 iterations and at the
+ * end; --resume starts from it), solution.bin, summary.json (task, status,
+ * iterations, wall time, speed, final time, step length and frequency, body
+ * mass, height, BMI, metabolic energy per half cycle and kcal for a
+ * marathon, objective terms), motion.mot (the full gait cycle: the half
+ * cycle and its mirror, degrees), grf.mot (ground reaction forces as an
+ * OpenSim external-loads file), states.sto (activations and normalised
+ * tendon forces). Progress on stderr, one line per Ipopt iteration. */
+#ifndef OPTIMIZER_PREDICT_RUN_H
+#define OPTIMIZER_PREDICT_RUN_H
+
+#include "msk/error.h"
+#include "predict.h"
+
+typedef struct predict_run_args {
+    predict_config cfg;
+    const char *out_dir;
+    int max_iter;                    /* 0: no limit but Ipopt's 100000        */
+    int resume;
+} predict_run_args;
+
+int predict_run(const predict_run_args *a, msk_error *err);
+
+/* motion.mot, grf.mot, states.sto of solution x into out_dir. */
+int predict_write_outputs(predict_problem *p, const double *x, const char *out_dir, msk_error *err);
+
+#endif

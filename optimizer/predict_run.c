@@ -157,8 +157,9 @@ int predict_run(const predict_run_args *a, msk_error *err)
         else if (got) fprintf(stderr, "optimizer predict: resuming from %s\n", iterate_path);
     }
     const predict_layout *L = &p->L;
-    fprintf(stderr, "optimizer predict: %s, mesh %d: %d variables, %d constraints, %d Jacobian entries, %d threads\n",
-            a->cfg.task == PREDICT_SPRINT ? "sprint" : "marathon", L->N, np->nx, np->ng, np->nnz, p->nthread);
+    if (status == MSK_OK)
+        fprintf(stderr, "optimizer predict: %s, mesh %d: %d variables, %d constraints, %d Jacobian entries, %d threads\n",
+                a->cfg.task == PREDICT_SPRINT ? "sprint" : "marathon", L->N, np->nx, np->ng, np->nnz, p->nthread);
     progress g = {p, iterate_path, now(), 0, {{0}}, 0};
     nlp_options o = {.tol = 1e-3, .constr_viol_tol = 1e-5, .max_iter = a->max_iter > 0 ? a->max_iter : 100000,
                      .print_level = 0, .bfgs = 1,
@@ -183,7 +184,13 @@ int predict_run(const predict_run_args *a, msk_error *err)
                "marathon kcal %.1f\n",
                a->cfg.task == PREDICT_SPRINT ? "sprint" : "marathon", status_name(r.status), r.iterations,
                now() - t0, s.speed, s.tf, s.step_length, s.objective, s.kcal);
-    if (status == MSK_OK && r.status != 0 && r.status != 1)
+    /* Stopping at the --max-iter asked for is what the user wanted (CI runs,
+       resumable chunks); every other unsuccessful end is an error. */
+    int asked_stop = r.status == -1 && a->max_iter > 0;
+    if (status == MSK_OK && asked_stop)
+        fprintf(stderr, "optimizer predict: stopped at --max-iter %d, not converged (--resume continues)\n",
+                a->max_iter);
+    if (status == MSK_OK && r.status != 0 && r.status != 1 && !asked_stop)
         status = msk_error_set(err, "Ipopt stopped with %s after %d iterations (iterate in %s; --resume continues)",
                                status_name(r.status), r.iterations, iterate_path);
     free(x);

@@ -230,3 +230,9 @@ set_tests_properties(muscles_cli PROPERTIES ENVIRONMENT "MSK_SHARED=${MSK_SHARED
 target_link_libraries(test_predict PRIVATE optimizer_core)
 target_compile_definitions(test_predict PRIVATE
                            MSK_WEIGHTS_DEFAULT="${CMAKE_SOURCE_DIR}/weights/Hamner_modified")
+
+# optimizer predict end to end on a small mesh (a few iterations).
+add_test(NAME predict_cli
+         COMMAND ${BASH} ${CMAKE_CURRENT_SOURCE_DIR}/predict_cli.sh $<TARGET_FILE:optimizer>
+                 ${CMAKE_SOURCE_DIR}/weights/Hamner_modified)
+set_tests_properties(predict_cli PROPERTIES ENVIRONMENT "MSK_SHARED=${MSK_SHARED}")

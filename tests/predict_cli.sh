@@ -1,0 +1,56 @@
+#!/usr/bin/env bash
+# predict_cli.sh OPTIMIZER WEIGHTS - `optimizer predict` end to end on a small
+# mesh (10 intervals, a few Ipopt iterations, both tasks): every output file,
+# summary.json's fields, the full gait cycle in motion.mot (2 x 30 + 1 rows,
+# the second half the mirror of the first), the iterate saved and --resume
+# starting from it (and refusing another problem's iterate), bad usage.
+set -uo pipefail
+optimizer=$1 weights=$2
+here=$(cd "$(dirname "$0")" && pwd)
+source "$here/expect.sh"
+shared=${MSK_SHARED:-../shared}
+model=$shared/models/Hamner_modified.osim
+tmp=$(mktemp -d "${TMPDIR:-/tmp}/predict_cli.XXXXXX")
+trap 'rm -rf "$tmp"' EXIT
+pred() { "$optimizer" predict --model "$model" --weights "$weights" --mesh 10 --threads 2 "$@"; }
+
+for task in sprint marathon; do
+    expect 0 "" pred --task "$task" --max-iter 12 --out "$tmp/$task"
+    for f in summary.json motion.mot grf.mot states.sto iterate.bin solution.bin; do
+        [[ -s $tmp/$task/$f ]] || fail "$task: no $f"
+    done
+    grep -q '"status": "Maximum_Iterations_Exceeded"' "$tmp/$task/summary.json" || fail "$task: summary status"
+    grep -q '"iterations": 12' "$tmp/$task/summary.json" || fail "$task: summary iterations"
+    for k in speed final_time step_length body_mass height bmi marathon_kcal objective_terms; do
+        grep -q "\"$k\"" "$tmp/$task/summary.json" || fail "$task: summary.json lacks $k"
+    done
+    rows=$(awk 'f {n++} /^time/ {f = 1} END {print n}' "$tmp/$task/motion.mot")
+    [[ $rows == 61 ]] || fail "$task: motion.mot has $rows rows, expected 61"
+    grep -q "stopped at --max-iter 12" "$tmp/err" || fail "$task: no note that the solve stopped at --max-iter"
+    grep -Eq "^iter +12 " "$tmp/err" || fail "$task: no progress line for iteration 12"
+done
+# the mirror: the second half is the first with sides swapped
+python3=/usr/bin/python3
+"$python3" - "$tmp/sprint/motion.mot" <<'PY' || fail "motion.mot: the second half is not the mirror of the first"
+import sys
+rows = [l.rstrip("\n").split("\t") for l in open(sys.argv[1])]
+i = next(k for k, r in enumerate(rows) if r[0] == "time")
+head, data = rows[i], [list(map(float, r)) for r in rows[i + 1:]]
+c = {n: k for k, n in enumerate(head)}
+half = (len(data) - 1) // 2
+for k in range(1, half + 1):  # node 0 of the mirror is the (not yet periodic) end
+    a, b = data[k], data[k + half]
+    assert abs(b[c["hip_flexion_l"]] - a[c["hip_flexion_r"]]) < 1e-6, k
+    assert abs(b[c["pelvis_list"]] + a[c["pelvis_list"]]) < 1e-6, k
+assert data[2 * half][c["pelvis_tx"]] > data[half][c["pelvis_tx"]] >= data[0][c["pelvis_tx"]]
+PY
+# resume from the saved iterate
+expect 0 "" pred --task sprint --max-iter 3 --resume --out "$tmp/sprint"
+grep -q "resuming from .*iterate.bin" "$tmp/err" || fail "--resume did not start from the iterate"
+expect 1 "iterate of another problem" "$optimizer" predict --model "$model" --weights "$weights" --mesh 8 \
+    --task sprint --max-iter 1 --resume --out "$tmp/sprint"
+# usage
+expect 2 "" "$optimizer" predict --task sprint --model "$model" --weights "$weights"
+expect 1 "--task: 'walk' is not sprint or marathon" pred --task walk --out "$tmp/w"
+expect 2 "" pred --task sprint --mesh 0 --out "$tmp/w"
+summary

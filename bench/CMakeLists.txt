@@ -31,3 +31,7 @@ endif()
 # networks, muscle equations, metabolics, torques), values and Jacobian.
 add_executable(bench_muscles bench_muscles.c)
 target_link_libraries(bench_muscles PRIVATE optimizer_core msk)
+
+# bench_predict: time per constraint Jacobian of the predictive problem.
+add_executable(bench_predict bench_predict.c)
+target_link_libraries(bench_predict PRIVATE optimizer_core msk)

@@ -7,9 +7,12 @@ pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 
 add_library(optimizer_core STATIC nlp.c vetted.c capacity.c muscle_params.c dynamics_cmd.c
                            muscles_cmd.c table_io.c predict.c predict_guess.c
-                           predict_run.c predict_output.c)
+                           predict_run.c predict_output.c predict_report.c)
 target_include_directories(optimizer_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(optimizer_core PUBLIC msk PkgConfig::IPOPT m)
+# predict_report.c draws through libmskplot (OpenCV shim in C++): users of
+# optimizer_core link with the C++ driver.
+enable_language(CXX)
+target_link_libraries(optimizer_core PUBLIC msk mskplot PkgConfig::IPOPT m)
 
 # The command draws its plots through libmskplot (plots/; OpenCV shim in
 # C++: linked with the C++ driver). Libraries only, never the validator's code.

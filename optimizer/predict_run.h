@@ -27,4 +27,9 @@ int predict_run(const predict_run_args *a, msk_error *err);
 /* motion.mot, grf.mot, states.sto of solution x into out_dir. */
 int predict_write_outputs(predict_problem *p, const double *x, const char *out_dir, msk_error *err);
 
+/* report.html and its PNG plots (angles beside the initial guess, GRF,
+ * activations, metabolic power) of solution x into out_dir. */
+int predict_write_report(predict_problem *p, const double *x, const predict_summary *s, const char *status,
+                         const char *out_dir, msk_error *err);
+
 #endif

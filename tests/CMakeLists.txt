@@ -236,3 +236,10 @@ add_test(NAME predict_cli
          COMMAND ${BASH} ${CMAKE_CURRENT_SOURCE_DIR}/predict_cli.sh $<TARGET_FILE:optimizer>
                  ${CMAKE_SOURCE_DIR}/weights/Hamner_modified)
 set_tests_properties(predict_cli PROPERTIES ENVIRONMENT "MSK_SHARED=${MSK_SHARED}")
+
+# test_predict_forward: the forward-simulation check of a predictive solution
+# (CVODES from node 0 under the solution's controls) on a small sprint mesh.
+target_link_libraries(test_predict_forward PRIVATE optimizer_core)
+target_compile_definitions(test_predict_forward PRIVATE
+                           MSK_WEIGHTS_DEFAULT="${CMAKE_SOURCE_DIR}/weights/Hamner_modified")
+set_tests_properties(test_predict_forward PROPERTIES TIMEOUT 300)

@@ -8,7 +8,10 @@
  * marathon, objective terms), motion.mot (the full gait cycle: the half
  * cycle and its mirror, degrees), grf.mot (ground reaction forces as an
  * OpenSim external-loads file), states.sto (activations and normalised
- * tendon forces). Progress on stderr, one line per Ipopt iteration. */
+ * tendon forces), forward.json (the solution integrated forward with CVODES
+ * from its first state under its controls, and how far it drifts from the
+ * collocation trajectory: predict_forward.h), report.html with its plots.
+ * Progress on stderr, one line per Ipopt iteration. */
 #ifndef OPTIMIZER_PREDICT_RUN_H
 #define OPTIMIZER_PREDICT_RUN_H
 

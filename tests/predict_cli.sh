@@ -16,7 +16,7 @@ pred() { "$optimizer" predict --model "$model" --weights "$weights" --mesh 10 --
 
 for task in sprint marathon; do
     expect 0 "" pred --task "$task" --max-iter 12 --out "$tmp/$task"
-    for f in summary.json motion.mot grf.mot states.sto iterate.bin solution.bin; do
+    for f in summary.json motion.mot grf.mot states.sto iterate.bin solution.bin forward.json report.html grf.png; do
         [[ -s $tmp/$task/$f ]] || fail "$task: no $f"
     done
     grep -q '"status": "Maximum_Iterations_Exceeded"' "$tmp/$task/summary.json" || fail "$task: summary status"

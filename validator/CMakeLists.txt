@@ -1,7 +1,7 @@
 # validator: the static audit and reports in C (validator_audit, also linked
 # by tests); the Simbody shim is added beside it. The plots are libmskplot
 # (plots/), a library, not validator code.
-add_library(validator_audit STATIC audit.c report.c)
+add_library(validator_audit STATIC audit.c report.c common.c)
 target_include_directories(validator_audit PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(validator_audit PUBLIC msk OpenMP::OpenMP_C)
 
@@ -39,3 +39,8 @@ target_link_libraries(validator_audit PUBLIC mskplot)
 # msk/ode.h with a dense direct solver.
 target_sources(validator_audit PRIVATE skeleton.c)
 target_link_libraries(validator_audit PUBLIC validator_core)
+
+# validator_audit also holds the contact audit (contact_audit.c, issue 13):
+# the sprint with foot-ground contact, free pelvis and arm actuators on core's
+# msk_skeleton (no Simbody), on the generic and the paper's optimised bodies.
+target_sources(validator_audit PRIVATE contact_audit.c)

@@ -10,6 +10,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "common.h"
 #include "dynamics.h"
 #include "msk/excitation.h"
 #include "msk/json.h"
@@ -32,13 +33,6 @@ void dynamics_collect_stats(const msk_ode *ode, dynamics_solver_stats *st)
     st->lin_setups = s.lin_setups;
     st->err_fails = s.err_fails;
     st->conv_fails = s.conv_fails;
-}
-
-static double now_seconds(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
 /* ---- networks --------------------------------------------------------------- */
@@ -256,7 +250,7 @@ int dynamics_integrate(const dynamics_problem *p, dynamics_trace *o, msk_error *
                                  MSK_NAME(m, m->muscles[p->muscles[i]].name));
     double rtol = p->rtol > 0 ? p->rtol : 1e-6, atol = p->atol > 0 ? p->atol : 1e-8;
     double hmax = p->max_step > 0 ? p->max_step : 1e-3;
-    double t_start = now_seconds();
+    double t_start = validator_seconds();
 
     integ g = {0};
     g.p = p;
@@ -327,7 +321,7 @@ int dynamics_integrate(const dynamics_problem *p, dynamics_trace *o, msk_error *
     dynamics_collect_stats(ode, &o->stats);
     status = MSK_OK;
 done:
-    o->stats.seconds = now_seconds() - t_start;
+    o->stats.seconds = validator_seconds() - t_start;
     msk_ode_destroy(ode);
     free(Y);
     msk_data_destroy(g.d);
@@ -385,8 +379,7 @@ static void model_factors(const msk_model *g, int t, uint64_t seed, double *f)
     for (int i = 0; i < 3; i++) f[i] = 1.0; /* ground */
 }
 
-/* l_mt at q = 0 from the reference geometry of model s. */
-static int lengths_at_zero(const msk_model *s, double *l)
+int dynamics_lengths_at_zero(const msk_model *s, double *l)
 {
     msk_data *d = msk_data_create(s);
     if (!d) return MSK_FAIL;
@@ -397,7 +390,7 @@ static int lengths_at_zero(const msk_model *s, double *l)
     return MSK_OK;
 }
 
-static double network_length_at_zero(const dynamics_network *nw, const double *f)
+double dynamics_network_length_at_zero(const dynamics_network *nw, const double *f)
 {
     double x[MSK_MLP_MAX_IN];
     for (int k = 0; k < nw->net->nin; k++) x[k] = nw->source[k] >= 0 ? f[nw->source[k]] : 0.0;
@@ -469,7 +462,7 @@ int dynamics_kinematic_config(const msk_model *g, const char *weights_dir, const
                               msk_error *err)
 {
     memset(r, 0, sizeof *r);
-    double t_start = now_seconds();
+    double t_start = validator_seconds();
     dynamics_config c = *cfg;
     if (c.nmodel < 1 || c.nmodel > DYNAMICS_NMODEL) c.nmodel = DYNAMICS_NMODEL;
     if (c.nmotion < 1 || c.nmotion > DYNAMICS_NMOTION) c.nmotion = DYNAMICS_NMOTION;
@@ -537,7 +530,7 @@ int dynamics_kinematic_config(const msk_model *g, const char *weights_dir, const
     for (int k = 0; k < g->ncoord; k++)
         if (coord_used[k]) r->coords[r->ncoord++] = k;
     free(coord_used);
-    if (lengths_at_zero(g, l0)) {
+    if (dynamics_lengths_at_zero(g, l0)) {
         msk_error_set(err, "dynamics: out of memory");
         goto done;
     }
@@ -549,7 +542,7 @@ int dynamics_kinematic_config(const msk_model *g, const char *weights_dir, const
         snprintf(r->model_names[t], sizeof r->model_names[t], "%s", model_label[t]);
         if (!(scaled[t] = msk_scale(g, f, 0.0, err))) goto done;
         r->k_mass[t] = msk_model_total_mass(scaled[t]) / mass_generic;
-        if (lengths_at_zero(scaled[t], l0 + (size_t)(t + 1) * nm)) {
+        if (dynamics_lengths_at_zero(scaled[t], l0 + (size_t)(t + 1) * nm)) {
             msk_error_set(err, "dynamics: out of memory");
             goto done;
         }
@@ -574,7 +567,7 @@ int dynamics_kinematic_config(const msk_model *g, const char *weights_dir, const
             for (int j = 0; j < nc; j++) {
                 int i = r->compared[j];
                 cs->lambda_ref[j] = l0[(size_t)(t + 1) * nm + i] / l0[i];
-                cs->lambda_net[j] = network_length_at_zero(&nets[i], f) / network_length_at_zero(&nets[i], ones);
+                cs->lambda_net[j] = dynamics_network_length_at_zero(&nets[i], f) / dynamics_network_length_at_zero(&nets[i], ones);
                 msk_muscle_params sp;
                 msk_muscle_scale_params(&base[i], cs->lambda_ref[j], r->k_mass[t], 1.0, sigma[i], &sp, NULL, NULL);
                 cs->f_iso[j] = sp.f_iso;
@@ -663,7 +656,7 @@ done:
     free(base);
     for (int k = 0; k < DYNAMICS_NMOTION; k++) msk_motion_destroy(motions[k]);
     for (int t = 0; t < DYNAMICS_NMODEL; t++) msk_model_destroy(scaled[t]);
-    r->seconds = now_seconds() - t_start;
+    r->seconds = validator_seconds() - t_start;
     if (status) dynamics_free(r);
     return status;
 }
@@ -699,14 +692,6 @@ static int pick_coords(const dynamics_result *r, int *out)
     return n;
 }
 
-static void add_figure(figure_list *list, const char *file, const char *caption)
-{
-    if (list->n >= FIGURES_MAX) return;
-    figure *f = &list->items[list->n++];
-    snprintf(f->file, sizeof f->file, "%s", file);
-    snprintf(f->caption, sizeof f->caption, "%s", caption);
-}
-
 int dynamics_plots(const dynamics_result *r, const char *dir, figure_list *list, msk_error *err)
 {
     const msk_model *g = r->generic;
@@ -740,7 +725,7 @@ int dynamics_plots(const dynamics_result *r, const char *dir, figure_list *list,
                  "tendon force between network and reference geometry, per muscle and model, in %% of the "
                  "scaled maximal isometric force.",
                  motion_label[k]);
-        add_figure(list, file, caption);
+        validator_add_figure(list, file, caption);
         /* Per-coordinate RMS joint-moment differences. */
         for (int q = 0; q < nq; q++) names[q] = MSK_NAME(g, g->coords[r->coords[q]].name);
         for (int t = 0; t < r->nmodel; t++)
@@ -756,7 +741,7 @@ int dynamics_plots(const dynamics_result *r, const char *dir, figure_list *list,
                  "Sum of R F_T over the compared muscles (%s motion): RMS difference between network and "
                  "reference geometry per coordinate and model.",
                  motion_label[k]);
-        add_figure(list, file, caption);
+        validator_add_figure(list, file, caption);
 
         /* Traces of the generic model. */
         const dynamics_case *cs = dynamics_get_case(r, 0, k);
@@ -787,7 +772,7 @@ int dynamics_plots(const dynamics_result *r, const char *dir, figure_list *list,
                      "Tendon force F_T of the generic model along the %s motion with the reference geometry "
                      "(solid) and the networks (dashed).",
                      motion_label[k]);
-            add_figure(list, file, caption);
+            validator_add_figure(list, file, caption);
             int pq[3], npq = pick_coords(r, pq);
             for (int u = 0; u < npq; u++)
                 for (int w = 0; w < 2; w++) {
@@ -808,7 +793,7 @@ int dynamics_plots(const dynamics_result *r, const char *dir, figure_list *list,
                          "Joint moments of the compared muscles (sum of R F_T) for the generic model along the %s "
                          "motion: reference geometry (solid) and networks (dashed).",
                          motion_label[k]);
-                add_figure(list, file, caption);
+                validator_add_figure(list, file, caption);
             }
         }
         free(ys);
@@ -818,28 +803,12 @@ int dynamics_plots(const dynamics_result *r, const char *dir, figure_list *list,
     return status;
 }
 
-static void json_key(FILE *f, const char *k)
-{
-    msk_json_string(f, k);
-    fputc(':', f);
-}
-
-static void json_array(FILE *f, const double *v, int n, int stride)
-{
-    fputc('[', f);
-    for (int i = 0; i < n; i++) {
-        if (i) fputc(',', f);
-        msk_json_number(f, v[(size_t)i * stride]);
-    }
-    fputc(']', f);
-}
-
 static void json_stats(FILE *f, const char *krms, const char *kmax, dynamics_stats s)
 {
-    json_key(f, krms);
+    validator_json_key(f, krms);
     msk_json_number(f, s.rms);
     fputc(',', f);
-    json_key(f, kmax);
+    validator_json_key(f, kmax);
     msk_json_number(f, s.max);
 }
 
@@ -891,7 +860,7 @@ int dynamics_write_json(const dynamics_result *r, FILE *f)
     fputs(" \"models\":[", f);
     for (int t = 0; t < r->nmodel; t++) {
         fputs(t ? ",\n  {" : "\n  {", f);
-        json_key(f, "name");
+        validator_json_key(f, "name");
         msk_json_string(f, model_key[t]);
         fputs(",\"k_mass\":", f);
         msk_json_number(f, r->k_mass[t]);
@@ -899,8 +868,8 @@ int dynamics_write_json(const dynamics_result *r, FILE *f)
             fputs(",\"factors\":{", f);
             for (int b = 1; b < g->nbody; b++) {
                 if (b > 1) fputc(',', f);
-                json_key(f, MSK_NAME(g, g->bodies[b].name));
-                json_array(f, r->factors + (size_t)t * 3 * g->nbody + 3 * b, 3, 1);
+                validator_json_key(f, MSK_NAME(g, g->bodies[b].name));
+                validator_json_series(f, r->factors + (size_t)t * 3 * g->nbody + 3 * b, 3, 1, 1.0);
             }
             fputc('}', f);
         }
@@ -923,17 +892,17 @@ int dynamics_write_json(const dynamics_result *r, FILE *f)
         if (r->muscles[i].compared) continue;
         fputs(first ? "\n  {" : ",\n  {", f);
         first = 0;
-        json_key(f, "muscle");
+        validator_json_key(f, "muscle");
         msk_json_string(f, MSK_NAME(g, g->muscles[i].name));
         fputc(',', f);
-        json_key(f, "reason");
+        validator_json_key(f, "reason");
         msk_json_string(f, r->muscles[i].reason);
         fputc('}', f);
     }
     fputs("],\n \"muscles\":[", f);
     for (int j = 0; j < nc; j++) {
         fputs(j ? ",\n  {" : "\n  {", f);
-        json_key(f, "name");
+        validator_json_key(f, "name");
         msk_json_string(f, MSK_NAME(g, g->muscles[r->compared[j]].name));
         dynamics_stats worst = {0, 0};
         fputs(",\"cases\":[", f);
@@ -963,7 +932,7 @@ int dynamics_write_json(const dynamics_result *r, FILE *f)
     fputs("],\n \"coordinates\":[", f);
     for (int q = 0; q < nq; q++) {
         fputs(q ? ",\n  {" : "\n  {", f);
-        json_key(f, "name");
+        validator_json_key(f, "name");
         msk_json_string(f, MSK_NAME(g, g->coords[r->coords[q]].name));
         dynamics_stats worst = {0, 0};
         fputs(",\"cases\":[", f);
@@ -1010,29 +979,29 @@ int dynamics_write_json(const dynamics_result *r, FILE *f)
         fputs("\"motion\":", f);
         msk_json_string(f, motion_label[k]);
         fputs(",\"time\":", f);
-        json_array(f, cs->ref.time, ns, 1);
+        validator_json_series(f, cs->ref.time, ns, 1, 1.0);
         fputs(",\"tendon_force_N\":[", f);
         int pick[3], np = pick_muscles(r, pick);
         for (int u = 0; u < np; u++) {
             fputs(u ? ",{" : "{", f);
-            json_key(f, "muscle");
+            validator_json_key(f, "muscle");
             msk_json_string(f, MSK_NAME(g, g->muscles[r->compared[pick[u]]].name));
             fputs(",\"reference\":", f);
-            json_array(f, cs->ref.force + pick[u], ns, nc);
+            validator_json_series(f, cs->ref.force + pick[u], ns, nc, 1.0);
             fputs(",\"network\":", f);
-            json_array(f, cs->net.force + pick[u], ns, nc);
+            validator_json_series(f, cs->net.force + pick[u], ns, nc, 1.0);
             fputc('}', f);
         }
         fputs("],\"moment_Nm\":[", f);
         int pq[3], npq = pick_coords(r, pq);
         for (int u = 0; u < npq; u++) {
             fputs(u ? ",{" : "{", f);
-            json_key(f, "coordinate");
+            validator_json_key(f, "coordinate");
             msk_json_string(f, MSK_NAME(g, g->coords[r->coords[pq[u]]].name));
             fputs(",\"reference\":", f);
-            json_array(f, cs->ref.moment + pq[u], ns, nq);
+            validator_json_series(f, cs->ref.moment + pq[u], ns, nq, 1.0);
             fputs(",\"network\":", f);
-            json_array(f, cs->net.moment + pq[u], ns, nq);
+            validator_json_series(f, cs->net.moment + pq[u], ns, nq, 1.0);
             fputc('}', f);
         }
         fputs("]}", f);

@@ -67,6 +67,14 @@ double dynamics_muscle_geometry(const msk_model *m, const msk_data *d, const dyn
  * domain. */
 int dynamics_network_outside(const dynamics_network *n, const double *factors, const double *q);
 
+/* l_mt of every muscle of model s at q = 0 from the core geometry (l:
+ * s->nmuscle values); MSK_FAIL when out of memory. */
+int dynamics_lengths_at_zero(const msk_model *s, double *l);
+
+/* l_mt of the network at the factors and q = 0 (every coordinate input 0),
+ * the numerator or denominator of the paper's lambda (spec 3.2). */
+double dynamics_network_length_at_zero(const dynamics_network *nw, const double *factors);
+
 /* Excitation of model muscle `muscle` at time t. */
 typedef double (*dynamics_excitation_fn)(void *user, int muscle, double t);
 

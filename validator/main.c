@@ -198,7 +198,7 @@ static int run_run(const char *const *opt, msk_error *err)
     if (!status) status = dynamic_audit(m, opt, &config, &figures, dynamics_html, sizeof dynamics_html, err);
     /* ---- skeleton audit (dynamic audit part 2, skeleton.h): skeleton.json, its plots and a
      * paragraph after the dynamic audit's; needs the sprint motion (second of --motions). ---- */
-    static char skeleton_html[16384];
+    static char skeleton_html[65536]; /* with the contact audit's tables */
     skeleton_html[0] = '\0';
     rc.skeleton_html = skeleton_html;
     if (!status && config.nmotion >= 2)

@@ -8,6 +8,8 @@
 #include <string.h>
 #include <time.h>
 
+#include "common.h"
+#include "contact_audit.h"
 #include "msk/excitation.h"
 #include "msk/json.h"
 #include "msk/kinematics.h"
@@ -21,17 +23,10 @@
 #include "skeleton.h"
 
 #define MAX_MUSCLE_COORD MSK_MLP_MAX_IN
-#define RAD2DEG (180.0 / 3.14159265358979323846)
+#define RAD2DEG VALIDATOR_RAD2DEG
 
 /* The passive torque of a free coordinate (skeleton.h). */
 enum { PASSIVE_DAMPING = 0, PASSIVE_LIMIT, PASSIVE_MTP };
-
-static double now_seconds(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 void skeleton_config_default(skeleton_config *c)
 {
@@ -188,6 +183,18 @@ static void record(run_ctx *g, skeleton_run *o, int k, const double *Y)
     o->t_reached = S->time[k];
 }
 
+/* record() as the sampling loop's callback (common.h). */
+typedef struct run_sink {
+    run_ctx *g;
+    skeleton_run *o;
+} run_sink;
+
+static void record_sample(void *user, int k, const double *y)
+{
+    run_sink *s = user;
+    record(s->g, s->o, k, y);
+}
+
 static void run_free(skeleton_run *o)
 {
     free(o->q);
@@ -203,7 +210,7 @@ static int integrate(const setup *S, int use_net, msk_simbody *sb, skeleton_run 
 {
     const msk_model *m = S->m;
     int nf = S->nfree, nm = S->nm, ns = S->nsample, n = 2 * nf + 2 * nm;
-    double t_start = now_seconds();
+    double t_start = validator_seconds();
     o->requested = 1;
     run_ctx g = {0};
     g.S = S;
@@ -266,28 +273,12 @@ static int integrate(const setup *S, int use_net, msk_simbody *sb, skeleton_run 
         msk_error_prefix(err, "skeleton: ");
         goto done;
     }
-    o->complete = 1;
-    for (int k = 1; k < ns; k++) {
-        msk_error failure;
-        if (msk_ode_advance(ode, S->time[k], NULL, &failure)) {
-            snprintf(o->failure, sizeof o->failure, "%.511s", failure.message);
-            o->complete = 0;
-            break;
-        }
-        const double *Yk = msk_ode_state(ode);
-        int finite = 1;
-        for (int i = 0; i < n; i++) finite &= isfinite(Yk[i]) != 0;
-        if (!finite) {
-            snprintf(o->failure, sizeof o->failure, "non-finite state at t = %.6g s", S->time[k]);
-            o->complete = 0;
-            break;
-        }
-        record(&g, o, k, Yk);
-    }
+    run_sink sink = {&g, o};
+    o->complete = validator_ode_samples(ode, n, ns, S->time, record_sample, &sink, o->failure, sizeof o->failure);
     dynamics_collect_stats(ode, &o->stats);
     status = MSK_OK;
 done:
-    o->stats.seconds = now_seconds() - t_start;
+    o->stats.seconds = validator_seconds() - t_start;
     msk_ode_destroy(ode);
     free(Y);
     msk_data_destroy(g.d);
@@ -357,20 +348,12 @@ int skeleton_audit(const msk_model *g, const char *weights_dir, const char *spri
     return skeleton_audit_config(g, weights_dir, sprint_motion, limits_tsv, params_tsv, duration, &c, out, err);
 }
 
-static int is_rotational(const msk_model *m, int k)
-{
-    const msk_joint *jt = &m->joints[m->coords[k].joint];
-    for (int i = 0; i < 3; i++)
-        if (jt->axes[i].coord == k) return 1;
-    return 0;
-}
-
 int skeleton_audit_config(const msk_model *g, const char *weights_dir, const char *sprint_motion,
                           const char *limits_tsv, const char *params_tsv, double duration,
                           const skeleton_config *cfg, skeleton_result *r, msk_error *err)
 {
     memset(r, 0, sizeof *r);
-    double t_start = now_seconds();
+    double t_start = validator_seconds();
     skeleton_config c = *cfg;
     if (c.nsample < 2) c.nsample = 101;
     if (c.rtol <= 0) c.rtol = 1e-6;
@@ -438,7 +421,7 @@ int skeleton_audit_config(const msk_model *g, const char *weights_dir, const cha
     for (int k = 0; k < nc; k++)
         if (g->joints[g->coords[k].joint].parent_body != 0) {
             is_free[k] = 1;
-            r->rotational[r->nfree] = is_rotational(g, k);
+            r->rotational[r->nfree] = validator_is_rotational(g, k);
             r->free_coords[r->nfree++] = k;
         }
     if (read_passive(limits_tsv, g, is_free, kind, limit, err)) goto done;
@@ -537,49 +520,21 @@ done:
     free(is_free);
     free(q_motion);
     msk_motion_destroy(sprint);
-    r->seconds = now_seconds() - t_start;
+    r->seconds = validator_seconds() - t_start;
     if (status) skeleton_free(r);
     return status;
 }
 
 /* ---- JSON ------------------------------------------------------------------------ */
-static void json_key(FILE *f, const char *k)
-{
-    msk_json_string(f, k);
-    fputc(':', f);
-}
-
-/* Column f of an ns x n array, scaled. */
-static void json_column(FILE *f, const double *v, int ns, int n, int col, double scale)
-{
-    fputc('[', f);
-    for (int k = 0; k < ns; k++) {
-        if (k) fputc(',', f);
-        msk_json_number(f, scale * v[(size_t)k * n + col]);
-    }
-    fputc(']', f);
-}
-
 static void json_run(FILE *f, const char *name, const skeleton_run *o)
 {
-    json_key(f, name);
-    if (!o->requested) {
-        fputs("null", f);
-        return;
-    }
-    fprintf(f, "{\"complete\":%s,\"t_reached\":", o->complete ? "true" : "false");
-    msk_json_number(f, o->t_reached);
-    fputs(",\"failure\":", f);
-    msk_json_string(f, o->failure);
-    fprintf(f, ",\"samples\":%d,\"guarded_samples\":%d,\"outside_domain_samples\":%d,\"steps\":%ld,\"rhs\":%ld,"
-               "\"jacobians\":%ld,\"linear_setups\":%ld,\"error_test_fails\":%ld,\"convergence_fails\":%ld,\"seconds\":",
-            o->nvalid, o->guarded, o->outside, o->stats.steps, o->stats.rhs, o->stats.jac, o->stats.lin_setups,
-            o->stats.err_fails, o->stats.conv_fails);
-    msk_json_number(f, o->stats.seconds);
-    fputc('}', f);
+    validator_json_run(f, name, o->requested, o->complete, o->t_reached, o->failure, o->nvalid, o->guarded, o->outside,
+                       &o->stats);
 }
 
-int skeleton_write_json(const skeleton_result *r, FILE *f)
+int skeleton_write_json(const skeleton_result *r, FILE *f) { return skeleton_write_json_with(r, NULL, f); }
+
+int skeleton_write_json_with(const skeleton_result *r, const contact_result *contact, FILE *f)
 {
     const msk_model *g = r->generic;
     int nf = r->nfree, ns = r->nsample;
@@ -604,7 +559,7 @@ int skeleton_write_json(const skeleton_result *r, FILE *f)
         if (skeleton_free_index(r, k) >= 0) continue;
         fputs(first ? "" : ",", f);
         first = 0;
-        json_key(f, MSK_NAME(g, g->coords[k].name));
+        validator_json_key(f, MSK_NAME(g, g->coords[k].name));
         msk_json_number(f, r->q_fixed[k]);
     }
     fputs("},\n \"passive\":{\"limit\":\"k1 exp(k2 (q - theta_upper)) + k3 exp(k4 (q - theta_lower)) - 0.1 qdot "
@@ -616,21 +571,10 @@ int skeleton_write_json(const skeleton_result *r, FILE *f)
           "\"excitation\":\"sprint motion <muscle>/activation columns, clamped to [0, 1]\","
           "\"initial\":\"a = e(t0), F~T static equilibrium at l_mt(q(t0)) of the run's geometry\",",
           f);
-    fprintf(f, "\"count\":%d,\"with_network\":%d,\"zero_muscles\":%s,\"without_network\":[", r->nmuscle,
+    fprintf(f, "\"count\":%d,\"with_network\":%d,\"zero_muscles\":%s,\"without_network\":", r->nmuscle,
             r->nnetwork, r->config.zero_muscles ? "true" : "false");
-    first = 1;
-    for (int i = 0; i < r->nmuscle; i++) {
-        if (r->network[i]) continue;
-        fputs(first ? "{" : ",{", f);
-        first = 0;
-        json_key(f, "muscle");
-        msk_json_string(f, MSK_NAME(g, g->muscles[i].name));
-        fputc(',', f);
-        json_key(f, "reason");
-        msk_json_string(f, r->reason[i]);
-        fputc('}', f);
-    }
-    fputs("]},\n \"solver\":{\"method\":\"CVODES BDF, Newton, dense direct solver, difference-quotient "
+    validator_json_without_network(f, g, r->network, (const char(*)[256])r->reason);
+    fputs("},\n \"solver\":{\"method\":\"CVODES BDF, Newton, dense direct solver, difference-quotient "
           "Jacobian\",\"rtol\":",
           f);
     msk_json_number(f, r->config.rtol);
@@ -646,7 +590,7 @@ int skeleton_write_json(const skeleton_result *r, FILE *f)
     for (int u = 0; u < nf; u++) {
         int k = r->free_coords[u];
         fputs(u ? ",\n  {" : "\n  {", f);
-        json_key(f, "name");
+        validator_json_key(f, "name");
         msk_json_string(f, MSK_NAME(g, g->coords[k].name));
         fputs(",\"unit\":", f);
         msk_json_string(f, r->rotational[u] ? "deg" : "mm");
@@ -659,36 +603,33 @@ int skeleton_write_json(const skeleton_result *r, FILE *f)
         fputc('}', f);
     }
     fputs("],\n \"traces\":{\"time\":", f);
-    json_column(f, r->time, ns, 1, 0, 1.0);
+    validator_json_series(f, r->time, ns, 1, 1.0);
     fputs(",\n  \"max_divergence_deg\":", f);
-    json_column(f, r->div_time, ns, 1, 0, 1.0);
+    validator_json_series(f, r->div_time, ns, 1, 1.0);
     fputs(",\n  \"q\":[", f);
     for (int u = 0; u < nf; u++) {
         double scale = r->rotational[u] ? RAD2DEG : 1e3;
         fputs(u ? ",\n   {" : "\n   {", f);
-        json_key(f, "coordinate");
+        validator_json_key(f, "coordinate");
         msk_json_string(f, MSK_NAME(g, g->coords[r->free_coords[u]].name));
         fputs(",\"reference\":", f);
-        if (r->ref.requested) json_column(f, r->ref.q, ns, nf, u, scale);
+        if (r->ref.requested) validator_json_series(f, r->ref.q + u, ns, nf, scale);
         else fputs("null", f);
         fputs(",\"network\":", f);
-        if (r->net.requested) json_column(f, r->net.q, ns, nf, u, scale);
+        if (r->net.requested) validator_json_series(f, r->net.q + u, ns, nf, scale);
         else fputs("null", f);
         fputc('}', f);
     }
-    fputs("]}\n}\n", f);
+    fputs("]}", f);
+    if (contact) {
+        fputs(",\n \"contact\":", f);
+        contact_write_json(contact, f);
+    }
+    fputs("\n}\n", f);
     return ferror(f) ? MSK_FAIL : MSK_OK;
 }
 
 /* ---- plots ----------------------------------------------------------------------- */
-static void add_figure(figure_list *list, const char *file, const char *caption)
-{
-    if (list->n >= FIGURES_MAX) return;
-    figure *f = &list->items[list->n++];
-    snprintf(f->file, sizeof f->file, "%s", file);
-    snprintf(f->caption, sizeof f->caption, "%s", caption);
-}
-
 int skeleton_plots(const skeleton_result *r, const char *dir, figure_list *list, msk_error *err)
 {
     const msk_model *g = r->generic;
@@ -729,7 +670,7 @@ int skeleton_plots(const skeleton_result *r, const char *dir, figure_list *list,
                  "Skeleton and muscles integrated together from the sprint motion's first state (pelvis welded): "
                  "%s hip, knee and ankle flexion with the reference geometry (solid) and the networks (dashed).",
                  side ? "left" : "right");
-        add_figure(list, file, caption);
+        validator_add_figure(list, file, caption);
     }
     if (!status && r->ref.requested && r->net.requested) {
         /* max over all free coordinates, and |dq| of hip / knee / ankle flexion */
@@ -760,7 +701,7 @@ int skeleton_plots(const skeleton_result *r, const char *dir, figure_list *list,
         status = msk_plot_lines(path, "Forward dynamics: joint-angle divergence, networks vs reference", "time (s)",
                                 "|q_net - q_ref| (deg)", n, s, err);
         if (!status)
-            add_figure(list, file,
+            validator_add_figure(list, file,
                        "Joint-angle difference between the network and the reference run of the forward-dynamic "
                        "simulation (pelvis welded, sprint excitations): the largest over all free coordinates "
                        "(solid) and that of hip, knee and ankle flexion (dashed).");
@@ -776,8 +717,7 @@ int skeleton_report(const msk_model *g, const char *weights_dir, const char *spr
                     msk_error *err)
 {
     html[0] = '\0';
-    const char *shared = getenv("MSK_SHARED");
-    shared = shared && *shared ? shared : "../shared";
+    const char *shared = validator_shared_dir();
     char limits[4096], params[4096];
     snprintf(limits, sizeof limits, "%s/reference/joint_limit_torques.tsv", shared);
     snprintf(params, sizeof params, "%s/reference/muscle_parameters.tsv", shared);
@@ -785,12 +725,22 @@ int skeleton_report(const msk_model *g, const char *weights_dir, const char *spr
     if (skeleton_audit(g, weights_dir, sprint_motion, limits_tsv ? limits_tsv : limits, params_tsv ? params_tsv : params,
                        0.0, &r, err))
         return MSK_FAIL;
+    /* Part 3: the sprint with ground contact on core's skeleton (contact_audit.h). */
+    contact_inputs in = {weights_dir, sprint_motion, NULL, limits_tsv, params_tsv, {NULL, NULL, NULL}};
+    contact_config cc;
+    contact_config_default(&cc);
+    contact_result contact;
+    if (contact_audit(g, &in, &cc, &contact, err)) {
+        skeleton_free(&r);
+        return MSK_FAIL;
+    }
     char path[4200];
     snprintf(path, sizeof path, "%s/skeleton.json", out_dir);
     FILE *f = fopen(path, "w");
-    int status = f && skeleton_write_json(&r, f) == 0 ? MSK_OK : msk_error_set(err, "%s: cannot write", path);
+    int status = f && skeleton_write_json_with(&r, &contact, f) == 0 ? MSK_OK : msk_error_set(err, "%s: cannot write", path);
     if (f && fclose(f) != 0) status = msk_error_set(err, "%s: cannot write", path);
     if (!status) status = skeleton_plots(&r, out_dir, list, err);
+    if (!status) status = contact_plots(&contact, out_dir, list, err);
     if (!status) {
         int worst = -1, worst_max = -1;
         for (int u = 0; u < r.nfree; u++)
@@ -843,7 +793,9 @@ int skeleton_report(const msk_model *g, const char *weights_dir, const char *spr
         APPEND("</table>\n");
 #undef APPEND
         if (n >= size) html[size - 1] = '\0';
+        contact_html(&contact, html, size);
     }
+    contact_free(&contact);
     skeleton_free(&r);
     return status;
 }

@@ -138,6 +138,10 @@ int skeleton_free_index(const skeleton_result *r, int k);
  * without networks, per-coordinate divergence, solver statistics and the
  * traces (deg) of every free coordinate in both runs. */
 int skeleton_write_json(const skeleton_result *r, FILE *f);
+/* The same with the contact audit's object (contact_audit.h) as key
+ * "contact" (contact NULL: none). */
+struct contact_result;
+int skeleton_write_json_with(const skeleton_result *r, const struct contact_result *contact, FILE *f);
 
 /* PNG plots into out_dir, appended to list: skeleton_angles_r.png and
  * skeleton_angles_l.png (hip / knee / ankle flexion, reference solid,
@@ -146,8 +150,10 @@ int skeleton_write_json(const skeleton_result *r, FILE *f);
 int skeleton_plots(const skeleton_result *r, const char *out_dir, figure_list *list, msk_error *err);
 
 /* What the validator calls: the audit (default configuration, the motion's
- * duration) on the generic model, out_dir/skeleton.json, the plots, and a
- * paragraph (HTML) for the report in html. joint_limits_tsv and
+ * duration) on the generic model and the contact audit (contact_audit.h,
+ * default configuration: three bodies), out_dir/skeleton.json (the contact
+ * audit under "contact"), the plots of both, and their paragraphs (HTML) for
+ * the report in html. joint_limits_tsv and
  * muscle_parameters_tsv may be NULL for $MSK_SHARED/reference/... (default
  * ../shared). */
 int skeleton_report(const msk_model *generic, const char *weights_dir, const char *sprint_motion,

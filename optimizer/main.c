@@ -430,7 +430,7 @@ static int run_predict(const char *const *opt, msk_error *err)
     msk_model *g = msk_osim_read(opt[OPT_MODEL], err);
     if (!g) return MSK_EXIT_ERROR;
     predict_run_args a = {{PREDICT_SPRINT, 50, opt[OPT_MODEL], opt[OPT_WEIGHTS], shared_dir(), opt[OPT_GUESS], NULL,
-                           NULL, 0},
+                           NULL, 0, 0, 0.0},
                           opt[OPT_OUT], 0, opt[OPT_RESUME] != NULL};
     double *factors = NULL, *c_m = NULL, v;
     int status = MSK_EXIT_ERROR;
@@ -439,6 +439,11 @@ static int run_predict(const char *const *opt, msk_error *err)
         msk_error_set(err, "--task: '%s' is not sprint or marathon", opt[OPT_TASK]);
         goto done;
     }
+    if (opt[OPT_SHAPE] && strcmp(opt[OPT_SHAPE], "free")) {
+        msk_error_set(err, "--shape: '%s' is not free (the body's factors as variables, spec 6.6)", opt[OPT_SHAPE]);
+        goto done;
+    }
+    a.cfg.shape_free = opt[OPT_SHAPE] != NULL;
     if (opt[OPT_MESH] && (status = msk_cli_count("optimizer predict", "--mesh", opt[OPT_MESH], 1, 1000, &v))) goto done;
     if (opt[OPT_MESH]) a.cfg.mesh = (int)v;
     if (opt[OPT_THREADS] && (status = msk_cli_count("optimizer predict", "--threads", opt[OPT_THREADS], 1, 1024, &v)))
@@ -486,9 +491,10 @@ static const msk_cli_command commands[] = {
          BIT(OPT_MUSCLE_PARAMETERS) | BIT(OPT_JOINT_LIMITS) | BIT(OPT_ALLOW_EXTRAPOLATION),
      BIT(OPT_MODEL) | BIT(OPT_WEIGHTS) | BIT(OPT_INPUT), run_muscles},
     {"predict",
-     "--task sprint|marathon --model M.osim --weights weights/NAME/ [--scales S.tsv] [--volumes V.tsv] [--mesh 50] "
-     "[--guess MOTION.mot] [--threads N] [--max-iter K] [--resume] --out reports/NAME/predict/CASE/",
-     BIT(OPT_TASK) | BIT(OPT_MODEL) | BIT(OPT_WEIGHTS) | BIT(OPT_SCALES) | BIT(OPT_VOLUMES) | BIT(OPT_MESH) |
+     "--task sprint|marathon --model M.osim --weights weights/NAME/ [--scales S.tsv] [--volumes V.tsv] "
+     "[--shape free] [--mesh 50] [--guess MOTION.mot] [--threads N] [--max-iter K] [--resume] "
+     "--out reports/NAME/predict/CASE/",
+     BIT(OPT_TASK) | BIT(OPT_MODEL) | BIT(OPT_WEIGHTS) | BIT(OPT_SCALES) | BIT(OPT_VOLUMES) | BIT(OPT_SHAPE) | BIT(OPT_MESH) |
          BIT(OPT_GUESS) | BIT(OPT_THREADS) | BIT(OPT_MAX_ITER) | BIT(OPT_RESUME) | BIT(OPT_OUT),
      BIT(OPT_TASK) | BIT(OPT_MODEL) | BIT(OPT_WEIGHTS) | BIT(OPT_OUT), run_predict},
 };

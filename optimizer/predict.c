@@ -103,7 +103,9 @@ static void make_layout(predict_problem *p)
     L->c_qdd = 0;
     L->c_dft = L->nq;
     L->c_res = L->c_dft + L->nm;
-    L->nslack = L->c_res + L->nres;
+    L->nfree = p->cfg.shape_free ? 12 : 0;
+    L->c_s = L->c_res + L->nres;
+    L->nslack = L->c_s + L->nfree;
     L->u_adot = 0;
     L->u_earm = L->nm;
     L->nctrl = L->nm + L->narm;
@@ -121,7 +123,8 @@ static void make_layout(predict_problem *p)
     p->loc_qdd = p->loc_arm + L->narm;
     p->loc_dft = p->loc_qdd + L->nq;
     p->loc_res = p->loc_dft + L->nm;
-    p->loc_adot = p->loc_res + L->nres;
+    p->loc_s = p->loc_res + L->nres;
+    p->loc_adot = p->loc_s + L->nfree;
     p->loc_earm = p->loc_adot + L->nm;
     p->nloc = p->loc_earm + L->narm;
 }
@@ -177,6 +180,19 @@ static int classify_coordinates(predict_problem *p, msk_error *err)
         if (p->mirror_muscle[i] < 0)
             return msk_error_set(err, "predict: muscle %s has no mirror", MSK_NAME(m, m->muscles[i].name));
     }
+    /* spec 6.6's ties: pelvis = torso = humerus = ulna = radius = hand (group
+       0), femur (1), tibia (2), the six foot bodies (3) */
+    static const char *const group_of[4][10] = {
+        {"pelvis", "torso", "humerus_r", "humerus_l", "ulna_r", "ulna_l", "radius_r", "radius_l", "hand_r", "hand_l"},
+        {"femur_r", "femur_l"}, {"tibia_r", "tibia_l"},
+        {"talus_r", "talus_l", "calcn_r", "calcn_l", "toes_r", "toes_l"}};
+    if (m->nbody > 256) return msk_error_set(err, "predict: model too large for the problem");
+    for (int b = 0; b < m->nbody; b++) p->body_group[b] = -1;
+    for (int g = 0; g < 4; g++)
+        for (int i = 0; i < 10 && group_of[g][i]; i++) {
+            int b = msk_model_body(m, group_of[g][i]);
+            if (b > 0) p->body_group[b] = g;
+        }
     p->tx = msk_model_coordinate(m, "pelvis_tx");
     p->ty = msk_model_coordinate(m, "pelvis_ty");
     static const char *const pairs[PREDICT_NDIST][2] = {{"calcn_r", "calcn_l"}, {"femur_r", "hand_r"},
@@ -250,14 +266,22 @@ static int row_dyn(const predict_problem *p, int k) { return p->L.nm + k; }
 static int row_act(const predict_problem *p, int i, int upper) { return p->L.nm + p->L.nq + 2 * i + upper; }
 static int row_dist(const predict_problem *p, int d) { return p->L.nm + p->L.nq + 2 * p->L.nm + d; }
 
-/* Local column of a muscle-set input column, or -1 (factors, volume factors:
- * fixed in this problem). */
+/* Local column of body b's factor along axis a: its group's free factor, or
+ * -1 (a fixed shape, or a body of no group). */
+static int free_factor_local(const predict_problem *p, int b, int a)
+{
+    if (!p->L.nfree || p->body_group[b] < 0) return -1;
+    return p->loc_s + 3 * p->body_group[b] + a;
+}
+
+/* Local column of a muscle-set input column, or -1 (fixed factors, volume
+ * factors). */
 static int muscle_input_local(const predict_problem *p, int col)
 {
     const msk_muscle_set_layout *M = &p->ML;
     if (col < M->qdot) return p->loc_q + col;
     if (col < M->scale) return p->loc_qd + col - M->qdot;
-    if (col < M->activation) return -1;
+    if (col < M->activation) return free_factor_local(p, 1 + (col - M->scale) / 3, (col - M->scale) % 3);
     if (col < M->tendon_force) return p->loc_a + col - M->activation;
     if (col < M->tendon_force_rate) return p->loc_ft + col - M->tendon_force;
     if (col < M->volume) return p->loc_dft + col - M->tendon_force_rate;
@@ -306,6 +330,7 @@ static int build_node_pattern(predict_problem *p, msk_error *err)
             MARK(row_dyn(p, k), p->loc_qd + k);
         }
         if (p->role[k] == ROLE_MTP && L->nres) MARK(row_dyn(p, k), p->loc_res + p->mtp_index[k]);
+        for (int f = 0; f < L->nfree; f++) MARK(row_dyn(p, k), p->loc_s + f);
     }
     for (int i = 0; i < L->nm; i++)
         for (int u = 0; u < 2; u++) {
@@ -315,6 +340,8 @@ static int build_node_pattern(predict_problem *p, msk_error *err)
     for (int d = 0; d < PREDICT_NDIST; d++)
         for (int l = 0; l < L->nq; l++)
             if (moves_body(m, p->dist_body[d][0], l) || moves_body(m, p->dist_body[d][1], l)) MARK(row_dist(p, d), p->loc_q + l);
+    for (int d = 0; d < PREDICT_NDIST; d++)
+        for (int f = 0; f < L->nfree; f++) MARK(row_dist(p, d), p->loc_s + f);
 #undef MARK
     int n = 0;
     for (size_t i = 0; i < (size_t)p->nrow_node * p->nloc; i++) n += mask[i];
@@ -342,6 +369,22 @@ static void node_locals(const predict_problem *p, const double *x, int n, double
         int g = predict_local_global(p, n, c);
         loc[c] = x[g] * p->scale[g];
     }
+}
+
+/* The node's body factors: the free factors of each body's group, or the
+ * problem's fixed ones. */
+static void node_factors(const predict_problem *p, const double *loc, double *factors)
+{
+    const msk_model *m = p->model;
+    if (!p->L.nfree) {
+        memcpy(factors, p->factors, sizeof(double) * 3 * m->nbody);
+        return;
+    }
+    for (int b = 0; b < m->nbody; b++)
+        for (int a = 0; a < 3; a++) {
+            int lc = b > 0 ? free_factor_local(p, b, a) : -1;
+            factors[3 * b + a] = lc >= 0 ? loc[lc] : 1.0;
+        }
 }
 
 /* Horizontal (x, z) squared distance of two body origins, or the toe bound. */
@@ -376,11 +419,12 @@ static void eval_node(predict_problem *p, thread_work *w, const double *x, int n
     const double *q = loc + p->loc_q, *qd = loc + p->loc_qd, *qdd = loc + p->loc_qdd;
     const double *a = loc + p->loc_a, *ft = loc + p->loc_ft, *dft = loc + p->loc_dft, *aarm = loc + p->loc_arm;
     const double *res = loc + p->loc_res, *adot = loc + p->loc_adot, *earm = loc + p->loc_earm;
-    msk_skeleton_eval(p->sk, w->sd, q, qd, qdd, p->factors, w->skel_out, jac ? w->skel_jac : NULL);
+    node_factors(p, loc, w->factors);
+    msk_skeleton_eval(p->sk, w->sd, q, qd, qdd, w->factors, w->skel_out, jac ? w->skel_jac : NULL);
     double *mx = w->mus_x;
     memcpy(mx + M->q, q, sizeof(double) * L->nq);
     memcpy(mx + M->qdot, qd, sizeof(double) * L->nq);
-    memcpy(mx + M->scale, p->factors + 3, sizeof(double) * 3 * (p->model->nbody - 1));
+    memcpy(mx + M->scale, w->factors + 3, sizeof(double) * 3 * (p->model->nbody - 1));
     memcpy(mx + M->activation, a, sizeof(double) * L->nm);
     memcpy(mx + M->tendon_force, ft, sizeof(double) * L->nm);
     memcpy(mx + M->tendon_force_rate, dft, sizeof(double) * L->nm);
@@ -411,7 +455,9 @@ static void eval_node(predict_problem *p, thread_work *w, const double *x, int n
     for (int e = 0; e < 12; e++) r->grf[e] = w->skel_out[S->grf + e];
     /* objective integrand (spec 6.5) */
     double met = 0, act = 0, arm = 0, acc = 0, accarm = 0, pas = 0, ctl = 0, edot_total = 0;
-    double bw = 75.2 * p->k_mass;
+    double k_mass = p->k_mass;
+    if (L->nfree) msk_muscle_set_scaling(p->ms, w->md, w->factors, NULL, &k_mass, NULL, w->dk);
+    double bw = 75.2 * k_mass;
     for (int i = 0; i < L->nm; i++) {
         double ed = mo[M->muscle + i * MSK_MUSCLE_POINT_NOUT + MSK_MP_METABOLIC_RATE];
         met += ed * ed;
@@ -471,6 +517,11 @@ static void eval_node(predict_problem *p, thread_work *w, const double *x, int n
             BUF(row_dyn(p, k), p->loc_qd + k) += 0.1 / 150;
         }
         if (p->role[k] == ROLE_MTP && L->nres) BUF(row_dyn(p, k), p->loc_res + p->mtp_index[k]) -= 1.0 / 60;
+        for (int b = 1; L->nfree && b < p->model->nbody; b++)
+            for (int ax = 0; ax < 3; ax++) {
+                int lc = free_factor_local(p, b, ax);
+                if (lc >= 0) BUF(row_dyn(p, k), lc) += f * row[S->scale + 3 * (b - 1) + ax];
+            }
     }
     for (int i = 0; i < L->nm; i++) {
         BUF(row_act(p, i, 0), p->loc_a + i) += 1 / 0.06;
@@ -488,6 +539,11 @@ static void eval_node(predict_problem *p, thread_work *w, const double *x, int n
                 const double *row = sj + (size_t)(S->origin + 3 * (b - 1) + e) * S->ninput;
                 for (int l = 0; l < L->nq; l++)
                     if (moves_body(p->model, b, l)) BUF(row_dist(p, d), p->loc_q + l) += gb[e] * row[S->q + l];
+                for (int bb = 1; L->nfree && bb < p->model->nbody; bb++)
+                    for (int ax = 0; ax < 3; ax++) {
+                        int lc = free_factor_local(p, bb, ax);
+                        if (lc >= 0) BUF(row_dist(p, d), lc) += gb[e] * row[S->scale + 3 * (bb - 1) + ax];
+                    }
             }
         }
     /* gather in pattern order, scaled to the NLP variables, and clear */
@@ -522,6 +578,12 @@ static void eval_node(predict_problem *p, thread_work *w, const double *x, int n
         dL[p->loc_qd + k] += p->w_pas * 2 * tlim[k] * dtqd[k] / nlim;
     }
     for (int i = 0; i < L->nres; i++) dL[p->loc_res + i] += p->w_pas * 2 * res[i] / L->nres;
+    /* the metabolic term's 1 / (75.2 k_mass) */
+    for (int b = 1; L->nfree && b < p->model->nbody; b++)
+        for (int ax = 0; ax < 3; ax++) {
+            int lc = free_factor_local(p, b, ax);
+            if (lc >= 0) dL[lc] -= r->terms[0] / k_mass * w->dk[3 * (b - 1) + ax];
+        }
     for (int c = 0; c < p->nloc; c++) dL[c] *= p->scale[predict_local_global(p, n, c)];
 }
 
@@ -784,6 +846,7 @@ static void bounds_and_scales(predict_problem *p, double *lo, double *hi)
         }
         for (int i = 0; i < L->nm; i++) set_var(p, lo, hi, b + L->c_dft + i, -100.0, 100.0, 100.0);
         for (int i = 0; i < L->nres; i++) set_var(p, lo, hi, b + L->c_res + i, -30.0, 5.0, 1.0);
+        for (int f = 0; f < L->nfree; f++) set_var(p, lo, hi, b + L->c_s + f, 0.8, 1.2, 1.0);
     }
     for (int k = 0; k < L->N; k++) {
         int b = L->ctrl0 + k * L->nctrl;
@@ -865,6 +928,103 @@ static int add_periodic_and_speed(predict_problem *p, msk_error *err)
     return s < 0 ? MSK_FAIL : MSK_OK;
 }
 
+/* ---- free shape: ties between the nodes, height and BMI (spec 6.6) ---------- */
+static int free_var(const predict_problem *p, int n, int f) { return p->L.slack0 + (n - 1) * p->L.nslack + p->L.c_s + f; }
+
+static void ties_eval(void *ctx, const double *x, double *g)
+{
+    const predict_problem *p = ctx;
+    int row = 0;
+    for (int n = 1; n < 3 * p->L.N; n++)
+        for (int f = 0; f < p->L.nfree; f++, row++) g[row] = X(p, x, free_var(p, n, f)) - X(p, x, free_var(p, n + 1, f));
+}
+
+static void ties_jac(void *ctx, const double *x, double *jac)
+{
+    const predict_problem *p = ctx;
+    (void)x;
+    size_t e = 0;
+    for (int n = 1; n < 3 * p->L.N; n++)
+        for (int f = 0; f < p->L.nfree; f++) {
+            jac[e++] = p->scale[free_var(p, n, f)];
+            jac[e++] = -p->scale[free_var(p, n + 1, f)];
+        }
+}
+
+/* The skeleton at rest with node 1's factors: height and body mass. */
+static void body_outputs(predict_problem *p, const double *x, int jac)
+{
+    thread_work *w = &p->tw[0];
+    for (int c = 0; c < p->nloc; c++) w->loc[c] = 1.0;
+    for (int f = 0; f < p->L.nfree; f++) w->loc[p->loc_s + f] = X(p, x, free_var(p, 1, f));
+    node_factors(p, w->loc, w->factors);
+    double *zero = w->mus_x; /* ninput >= 3 ncoord zeros of scratch */
+    memset(zero, 0, sizeof(double) * 3 * p->L.nq);
+    msk_skeleton_eval(p->sk, w->sd, zero, zero + p->L.nq, zero + 2 * p->L.nq, w->factors, w->skel_out,
+                      jac ? w->skel_jac : NULL);
+}
+
+static void body_eval(void *ctx, const double *x, double *g)
+{
+    predict_problem *p = ctx;
+    body_outputs(p, x, 0);
+    const double *o = p->tw[0].skel_out;
+    double h = o[p->SL.height], k = o[p->SL.body_mass] / p->generic_mass;
+    g[0] = h;
+    g[1] = 75.2 * k / (h * h);
+}
+
+/* Row 0: d h / d free factor; row 1: d BMI. Entries per row: the 12 free
+ * factors of node 1. */
+static void body_jac(void *ctx, const double *x, double *jac)
+{
+    predict_problem *p = ctx;
+    body_outputs(p, x, 1);
+    const thread_work *w = &p->tw[0];
+    const double *o = w->skel_out;
+    double h = o[p->SL.height], mass = o[p->SL.body_mass], k = mass / p->generic_mass;
+    double dh[12] = {0}, dm[12] = {0};
+    for (int b = 1; b < p->model->nbody; b++)
+        for (int ax = 0; ax < 3; ax++) {
+            int lc = free_factor_local(p, b, ax);
+            if (lc < 0) continue;
+            int col = p->SL.scale + 3 * (b - 1) + ax;
+            dh[lc - p->loc_s] += w->skel_jac[(size_t)p->SL.height * p->SL.ninput + col];
+            dm[lc - p->loc_s] += w->skel_jac[(size_t)p->SL.body_mass * p->SL.ninput + col];
+        }
+    for (int f = 0; f < p->L.nfree; f++) {
+        double sc = p->scale[free_var(p, 1, f)];
+        jac[f] = dh[f] * sc;
+        jac[p->L.nfree + f] = (75.2 * dm[f] / p->generic_mass / (h * h) - 2 * 75.2 * k / (h * h * h) * dh[f]) * sc;
+    }
+}
+
+static int add_shape_blocks(predict_problem *p, msk_error *err)
+{
+    const predict_layout *L = &p->L;
+    if (!L->nfree) return MSK_OK;
+    int nt = (3 * L->N - 1) * L->nfree;
+    int *rows = malloc(sizeof(int) * (2 * nt + 2 * L->nfree)), *cols = malloc(sizeof(int) * (2 * nt + 2 * L->nfree));
+    if (!rows || !cols) { free(rows); free(cols); return msk_error_set(err, "out of memory"); }
+    int e = 0, row = 0;
+    for (int n = 1; n < 3 * L->N; n++)
+        for (int f = 0; f < L->nfree; f++, row++) {
+            rows[e] = row, cols[e++] = free_var(p, n, f);
+            rows[e] = row, cols[e++] = free_var(p, n + 1, f);
+        }
+    int s = nlp_add_cons(&p->nlp, "shape ties", nt, NULL, NULL, e, rows, cols, ties_eval, ties_jac, p, err);
+    if (s >= 0) {
+        e = 0;
+        for (int r = 0; r < 2; r++)
+            for (int f = 0; f < L->nfree; f++) rows[e] = r, cols[e++] = free_var(p, 1, f);
+        double h = p->cfg.height > 0 ? p->cfg.height : p->cfg.task == PREDICT_SPRINT ? 1.81 : 1.76;
+        double lo[2] = {h, 17.5}, hi[2] = {h, 25.5};
+        s = nlp_add_cons(&p->nlp, "height and BMI", 2, lo, hi, e, rows, cols, body_eval, body_jac, p, err);
+    }
+    free(rows); free(cols);
+    return s < 0 ? MSK_FAIL : MSK_OK;
+}
+
 static int allocate_work(predict_problem *p, msk_error *err)
 {
     const predict_layout *L = &p->L;
@@ -889,8 +1049,10 @@ static int allocate_work(predict_problem *p, msk_error *err)
         w->mus_jac = malloc(sizeof(double) * p->ML.nnz);
         w->loc = malloc(sizeof(double) * p->nloc);
         w->rowbuf = calloc((size_t)p->nrow_node * p->nloc, sizeof(double));
+        w->factors = malloc(sizeof(double) * 3 * p->model->nbody);
+        w->dk = calloc(3 * (size_t)p->model->nbody, sizeof(double));
         if (!w->sd || !w->md || !w->skel_out || !w->skel_jac || !w->mus_x || !w->mus_out || !w->mus_jac || !w->loc ||
-            !w->rowbuf)
+            !w->rowbuf || !w->factors || !w->dk)
             return msk_error_set(err, "out of memory");
     }
     for (int n = 1; n < L->nnode; n++) {
@@ -911,6 +1073,7 @@ predict_problem *predict_create(const predict_config *c, msk_error *err)
     if (load_models(p, err) || classify_coordinates(p, err)) goto fail;
     task_settings(p);
     make_layout(p);
+    p->generic_mass = msk_model_total_mass(p->model);
     if (build_node_pattern(p, err) || allocate_work(p, err)) goto fail;
     msk_muscle_set_scaling(p->ms, p->tw[0].md, p->factors, NULL, &p->k_mass, NULL, NULL);
     {
@@ -928,7 +1091,9 @@ predict_problem *predict_create(const predict_config *c, msk_error *err)
     int status = predict_initial_guess(p, x0, err);
     if (status == MSK_OK && nlp_add_vars(&p->nlp, "x", p->L.nx, lo, hi, x0, err) < 0) status = MSK_FAIL;
     free(lo); free(hi); free(x0);
-    if (status || add_colloc_block(p, err) || add_path_block(p, err) || add_periodic_and_speed(p, err)) goto fail;
+    if (status || add_colloc_block(p, err) || add_path_block(p, err) || add_periodic_and_speed(p, err) ||
+        add_shape_blocks(p, err))
+        goto fail;
     nlp_set_objective(&p->nlp, objective, p);
     return p;
 fail:
@@ -945,7 +1110,7 @@ void predict_destroy(predict_problem *p)
         msk_skeleton_data_destroy(w->sd);
         msk_muscle_set_data_destroy(w->md);
         free(w->skel_out); free(w->skel_jac); free(w->mus_x); free(w->mus_out); free(w->mus_jac); free(w->loc);
-        free(w->rowbuf);
+        free(w->rowbuf); free(w->factors); free(w->dk);
     }
     free(p->tw);
     for (int n = 1; p->nodes && n < p->L.nnode; n++) {
@@ -988,6 +1153,12 @@ void predict_summarise(predict_problem *p, const double *x, predict_summary *s)
     s->frequency = 1.0 / tf;
     s->body_mass = 75.2 * p->k_mass;
     s->height = p->height;
+    if (L->nfree) { /* node 1's factors (all nodes equal at a solution) */
+        body_outputs(p, x, 0);
+        s->height = p->tw[0].skel_out[p->SL.height];
+        s->body_mass = 75.2 * p->tw[0].skel_out[p->SL.body_mass] / p->generic_mass;
+        evaluate_nodes(p, x, 0);
+    }
     s->bmi = s->height > 0 ? s->body_mass / (s->height * s->height) : NAN;
     double *terms = &s->J_metabolic;
     for (int n = 1; n < L->nnode; n++) {

@@ -45,6 +45,12 @@ typedef struct predict_config {
     const double *factors;           /* nbody x 3 (NULL: all 1)               */
     const double *c_m;               /* nmuscle volume factors (NULL: all 1)  */
     int threads;                     /* OpenMP threads for the points (0: default) */
+    /* spec 6.6: 12 free factors (pelvis = torso = arms, femur, tibia, foot;
+       x y z each, left = right) as variables at every collocation point,
+       tied, in [0.8, 1.2], with the height fixed (height; 0: 1.81 m for the
+       sprint, 1.76 m for the marathon) and the BMI in [17.5, 25.5] */
+    int shape_free;
+    double height;
 } predict_config;
 
 #define PREDICT_NSTATE_MAX 256
@@ -59,7 +65,8 @@ typedef struct predict_layout {
     /* offsets inside a node's states: q, qd, a, ft, aarm; slack: qdd, dft, res;
        interval controls: adot, earm */
     int s_q, s_qd, s_a, s_ft, s_arm;
-    int c_qdd, c_dft, c_res;
+    int c_qdd, c_dft, c_res, c_s;
+    int nfree;                       /* free factors per collocation node (12 or 0) */
     int u_adot, u_earm;
     int nx;
 } predict_layout;

@@ -40,6 +40,8 @@ typedef struct thread_work {
     double *mus_x, *mus_out, *mus_jac;
     double *loc;                     /* nloc physical local values            */
     double *rowbuf;                  /* nrow_node x nloc, zero between nodes  */
+    double *factors;                 /* nbody x 3: the node's body factors    */
+    double *dk;                      /* 3 (nbody - 1): d k_mass / d factors   */
 } thread_work;
 
 struct predict_problem {
@@ -75,7 +77,9 @@ struct predict_problem {
     /* node pattern: local rows and columns */
     int nloc, nrow_node, node_nnz;
     int *node_row, *node_col;        /* node_nnz                              */
-    int loc_q, loc_qd, loc_a, loc_ft, loc_arm, loc_qdd, loc_dft, loc_res, loc_adot, loc_earm;
+    int loc_q, loc_qd, loc_a, loc_ft, loc_arm, loc_qdd, loc_dft, loc_res, loc_s, loc_adot, loc_earm;
+    int body_group[256];             /* free-factor group of each body (-1: none) */
+    double generic_mass;             /* sum of the model's segment masses     */
     int *row_entry;                  /* nrow_node + 1: entries of each row    */
     /* evaluation */
     int nthread;

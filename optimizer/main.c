@@ -430,7 +430,7 @@ static int run_predict(const char *const *opt, msk_error *err)
     msk_model *g = msk_osim_read(opt[OPT_MODEL], err);
     if (!g) return MSK_EXIT_ERROR;
     predict_run_args a = {{PREDICT_SPRINT, 50, opt[OPT_MODEL], opt[OPT_WEIGHTS], shared_dir(), opt[OPT_GUESS], NULL,
-                           NULL, 0, 0, 0.0},
+                           NULL, 0, 0, 0.0, 0},
                           opt[OPT_OUT], 0, opt[OPT_RESUME] != NULL};
     double *factors = NULL, *c_m = NULL, v;
     int status = MSK_EXIT_ERROR;
@@ -459,7 +459,8 @@ static int run_predict(const char *const *opt, msk_error *err)
             goto done;
         a.cfg.factors = factors;
     }
-    if (opt[OPT_VOLUMES]) {
+    a.cfg.volume_free = opt[OPT_VOLUMES] && !strcmp(opt[OPT_VOLUMES], "free");
+    if (opt[OPT_VOLUMES] && !a.cfg.volume_free) {
         if (!(c_m = malloc(sizeof *c_m * (size_t)g->nmuscle)) || cap_read_volumes(g, opt[OPT_VOLUMES], c_m, err))
             goto done;
         a.cfg.c_m = c_m;
@@ -491,7 +492,7 @@ static const msk_cli_command commands[] = {
          BIT(OPT_MUSCLE_PARAMETERS) | BIT(OPT_JOINT_LIMITS) | BIT(OPT_ALLOW_EXTRAPOLATION),
      BIT(OPT_MODEL) | BIT(OPT_WEIGHTS) | BIT(OPT_INPUT), run_muscles},
     {"predict",
-     "--task sprint|marathon --model M.osim --weights weights/NAME/ [--scales S.tsv] [--volumes V.tsv] "
+     "--task sprint|marathon --model M.osim --weights weights/NAME/ [--scales S.tsv] [--volumes V.tsv|free] "
      "[--shape free] [--mesh 50] [--guess MOTION.mot] [--threads N] [--max-iter K] [--resume] "
      "--out reports/NAME/predict/CASE/",
      BIT(OPT_TASK) | BIT(OPT_MODEL) | BIT(OPT_WEIGHTS) | BIT(OPT_SCALES) | BIT(OPT_VOLUMES) | BIT(OPT_SHAPE) | BIT(OPT_MESH) |

@@ -105,7 +105,11 @@ static void make_layout(predict_problem *p)
     L->c_res = L->c_dft + L->nm;
     L->nfree = p->cfg.shape_free ? 12 : 0;
     L->c_s = L->c_res + L->nres;
-    L->nslack = L->c_s + L->nfree;
+    L->nvol = 0;
+    if (p->cfg.volume_free)
+        for (int i = 0; i < L->nm; i++) L->nvol += p->volume_group[i] == i;
+    L->c_v = L->c_s + L->nfree;
+    L->nslack = L->c_v + L->nvol;
     L->u_adot = 0;
     L->u_earm = L->nm;
     L->nctrl = L->nm + L->narm;
@@ -124,7 +128,8 @@ static void make_layout(predict_problem *p)
     p->loc_dft = p->loc_qdd + L->nq;
     p->loc_res = p->loc_dft + L->nm;
     p->loc_s = p->loc_res + L->nres;
-    p->loc_adot = p->loc_s + L->nfree;
+    p->loc_v = p->loc_s + L->nfree;
+    p->loc_adot = p->loc_v + L->nvol;
     p->loc_earm = p->loc_adot + L->nm;
     p->nloc = p->loc_earm + L->narm;
 }
@@ -193,6 +198,11 @@ static int classify_coordinates(predict_problem *p, msk_error *err)
             int b = msk_model_body(m, group_of[g][i]);
             if (b > 0) p->body_group[b] = g;
         }
+    /* a pair's free volume factor: the first of the two in model order */
+    for (int i = 0; i < m->nmuscle; i++) {
+        int j = p->mirror_muscle[i];
+        p->volume_group[i] = j < i ? p->volume_group[j] : i;
+    }
     p->tx = msk_model_coordinate(m, "pelvis_tx");
     p->ty = msk_model_coordinate(m, "pelvis_ty");
     static const char *const pairs[PREDICT_NDIST][2] = {{"calcn_r", "calcn_l"}, {"femur_r", "hand_r"},
@@ -274,6 +284,15 @@ static int free_factor_local(const predict_problem *p, int b, int a)
     return p->loc_s + 3 * p->body_group[b] + a;
 }
 
+/* Local column of muscle i's free volume factor, or -1 (fixed volumes). */
+static int free_volume_local(const predict_problem *p, int i)
+{
+    if (!p->L.nvol) return -1;
+    int g = 0;
+    for (int j = 0; j < p->volume_group[i]; j++) g += p->volume_group[j] == j;
+    return p->loc_v + g;
+}
+
 /* Local column of a muscle-set input column, or -1 (fixed factors, volume
  * factors). */
 static int muscle_input_local(const predict_problem *p, int col)
@@ -285,7 +304,7 @@ static int muscle_input_local(const predict_problem *p, int col)
     if (col < M->tendon_force) return p->loc_a + col - M->activation;
     if (col < M->tendon_force_rate) return p->loc_ft + col - M->tendon_force;
     if (col < M->volume) return p->loc_dft + col - M->tendon_force_rate;
-    return -1;
+    return free_volume_local(p, col - M->volume);
 }
 
 /* Two coordinates related through a body both move: the skeleton's tau_k can
@@ -428,7 +447,10 @@ static void eval_node(predict_problem *p, thread_work *w, const double *x, int n
     memcpy(mx + M->activation, a, sizeof(double) * L->nm);
     memcpy(mx + M->tendon_force, ft, sizeof(double) * L->nm);
     memcpy(mx + M->tendon_force_rate, dft, sizeof(double) * L->nm);
-    memcpy(mx + M->volume, p->c_m, sizeof(double) * L->nm);
+    for (int i = 0; i < L->nm; i++) {
+        int lc = free_volume_local(p, i);
+        mx[M->volume + i] = lc >= 0 ? loc[lc] : p->c_m[i];
+    }
     msk_muscle_set_eval(p->ms, w->md, mx, w->mus_out, jac ? w->mus_jac : NULL);
     const double *tau = w->skel_out + S->tau, *mo = w->mus_out;
     double *g = r->g, *dL = r->dL, *buf = w->rowbuf;
@@ -847,6 +869,7 @@ static void bounds_and_scales(predict_problem *p, double *lo, double *hi)
         for (int i = 0; i < L->nm; i++) set_var(p, lo, hi, b + L->c_dft + i, -100.0, 100.0, 100.0);
         for (int i = 0; i < L->nres; i++) set_var(p, lo, hi, b + L->c_res + i, -30.0, 5.0, 1.0);
         for (int f = 0; f < L->nfree; f++) set_var(p, lo, hi, b + L->c_s + f, 0.8, 1.2, 1.0);
+        for (int f = 0; f < L->nvol; f++) set_var(p, lo, hi, b + L->c_v + f, 1.0, 1.2, 1.0);
     }
     for (int k = 0; k < L->N; k++) {
         int b = L->ctrl0 + k * L->nctrl;
@@ -931,12 +954,16 @@ static int add_periodic_and_speed(predict_problem *p, msk_error *err)
 /* ---- free shape: ties between the nodes, height and BMI (spec 6.6) ---------- */
 static int free_var(const predict_problem *p, int n, int f) { return p->L.slack0 + (n - 1) * p->L.nslack + p->L.c_s + f; }
 
+/* Free factors and free volume factors are contiguous in the slack: f
+ * counts both (nfree + nvol per node). */
+static int ntied(const predict_problem *p) { return p->L.nfree + p->L.nvol; }
+
 static void ties_eval(void *ctx, const double *x, double *g)
 {
     const predict_problem *p = ctx;
     int row = 0;
     for (int n = 1; n < 3 * p->L.N; n++)
-        for (int f = 0; f < p->L.nfree; f++, row++) g[row] = X(p, x, free_var(p, n, f)) - X(p, x, free_var(p, n + 1, f));
+        for (int f = 0; f < ntied(p); f++, row++) g[row] = X(p, x, free_var(p, n, f)) - X(p, x, free_var(p, n + 1, f));
 }
 
 static void ties_jac(void *ctx, const double *x, double *jac)
@@ -945,7 +972,7 @@ static void ties_jac(void *ctx, const double *x, double *jac)
     (void)x;
     size_t e = 0;
     for (int n = 1; n < 3 * p->L.N; n++)
-        for (int f = 0; f < p->L.nfree; f++) {
+        for (int f = 0; f < ntied(p); f++) {
             jac[e++] = p->scale[free_var(p, n, f)];
             jac[e++] = -p->scale[free_var(p, n + 1, f)];
         }
@@ -999,27 +1026,62 @@ static void body_jac(void *ctx, const double *x, double *jac)
     }
 }
 
+/* Total volume (spec 6.6): sum k_mass c_m V0 / sum V0 with node 1's c_m. */
+static double muscle_volume(const predict_problem *p, int i)
+{
+    const msk_muscle *mu = &p->model->muscles[i];
+    return mu->f_iso * mu->l_opt / p->sigma[i];
+}
+
+static void volume_eval(void *ctx, const double *x, double *g)
+{
+    const predict_problem *p = ctx;
+    double v = 0;
+    for (int i = 0; i < p->L.nm; i++)
+        v += p->k_mass * X(p, x, free_var(p, 1, p->L.nfree + free_volume_local(p, i) - p->loc_v)) * muscle_volume(p, i);
+    g[0] = v / p->volume_total;
+}
+
+static void volume_jac(void *ctx, const double *x, double *jac)
+{
+    const predict_problem *p = ctx;
+    (void)x;
+    for (int f = 0; f < p->L.nvol; f++) jac[f] = 0.0;
+    for (int i = 0; i < p->L.nm; i++) {
+        int f = free_volume_local(p, i) - p->loc_v;
+        jac[f] += p->k_mass * muscle_volume(p, i) / p->volume_total * p->scale[free_var(p, 1, p->L.nfree + f)];
+    }
+}
+
 static int add_shape_blocks(predict_problem *p, msk_error *err)
 {
     const predict_layout *L = &p->L;
-    if (!L->nfree) return MSK_OK;
-    int nt = (3 * L->N - 1) * L->nfree;
-    int *rows = malloc(sizeof(int) * (2 * nt + 2 * L->nfree)), *cols = malloc(sizeof(int) * (2 * nt + 2 * L->nfree));
+    if (!ntied(p)) return MSK_OK;
+    int nt = (3 * L->N - 1) * ntied(p), cap = 2 * nt + 2 * L->nfree + L->nvol;
+    int *rows = malloc(sizeof(int) * cap), *cols = malloc(sizeof(int) * cap);
     if (!rows || !cols) { free(rows); free(cols); return msk_error_set(err, "out of memory"); }
     int e = 0, row = 0;
     for (int n = 1; n < 3 * L->N; n++)
-        for (int f = 0; f < L->nfree; f++, row++) {
+        for (int f = 0; f < ntied(p); f++, row++) {
             rows[e] = row, cols[e++] = free_var(p, n, f);
             rows[e] = row, cols[e++] = free_var(p, n + 1, f);
         }
-    int s = nlp_add_cons(&p->nlp, "shape ties", nt, NULL, NULL, e, rows, cols, ties_eval, ties_jac, p, err);
-    if (s >= 0) {
+    int s = nlp_add_cons(&p->nlp, "ties", nt, NULL, NULL, e, rows, cols, ties_eval, ties_jac, p, err);
+    if (s >= 0 && L->nfree) {
         e = 0;
         for (int r = 0; r < 2; r++)
             for (int f = 0; f < L->nfree; f++) rows[e] = r, cols[e++] = free_var(p, 1, f);
         double h = p->cfg.height > 0 ? p->cfg.height : p->cfg.task == PREDICT_SPRINT ? 1.81 : 1.76;
         double lo[2] = {h, 17.5}, hi[2] = {h, 25.5};
         s = nlp_add_cons(&p->nlp, "height and BMI", 2, lo, hi, e, rows, cols, body_eval, body_jac, p, err);
+    }
+    if (s >= 0 && L->nvol) {
+        p->volume_total = 0;
+        for (int i = 0; i < L->nm; i++) p->volume_total += muscle_volume(p, i);
+        e = 0;
+        for (int f = 0; f < L->nvol; f++) rows[e] = 0, cols[e++] = free_var(p, 1, L->nfree + f);
+        double lo = 0.95, hi = 1.05;
+        s = nlp_add_cons(&p->nlp, "total volume", 1, &lo, &hi, e, rows, cols, volume_eval, volume_jac, p, err);
     }
     free(rows); free(cols);
     return s < 0 ? MSK_FAIL : MSK_OK;

@@ -51,6 +51,10 @@ typedef struct predict_config {
        sprint, 1.76 m for the marathon) and the BMI in [17.5, 25.5] */
     int shape_free;
     double height;
+    /* spec 6.6 "strength training": c_m in [1, 1.2] per muscle pair (right =
+       left twin) as variables at every collocation point, tied, with the
+       total volume sum k_mass c_m V0 / sum V0 in [0.95, 1.05] */
+    int volume_free;
 } predict_config;
 
 #define PREDICT_NSTATE_MAX 256
@@ -65,8 +69,9 @@ typedef struct predict_layout {
     /* offsets inside a node's states: q, qd, a, ft, aarm; slack: qdd, dft, res;
        interval controls: adot, earm */
     int s_q, s_qd, s_a, s_ft, s_arm;
-    int c_qdd, c_dft, c_res, c_s;
+    int c_qdd, c_dft, c_res, c_s, c_v;
     int nfree;                       /* free factors per collocation node (12 or 0) */
+    int nvol;                        /* free volume factors per node (pairs or 0)    */
     int u_adot, u_earm;
     int nx;
 } predict_layout;

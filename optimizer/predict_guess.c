@@ -162,7 +162,7 @@ int predict_initial_guess(predict_problem *p, double *x, msk_error *err)
         for (int k = 0; k < nq; k++) x[b + L->c_qdd + k] = qdd[mesh * nq + k] / p->scale[b + L->c_qdd + k];
         for (int i = 0; i < L->nm; i++) x[b + L->c_dft + i] = 0.01 / p->scale[b + L->c_dft + i];
         for (int i = 0; i < L->nres; i++) x[b + L->c_res + i] = 0.0;
-        for (int f = 0; f < L->nfree; f++) x[b + L->c_s + f] = 1.0 / p->scale[b + L->c_s + f];
+        for (int f = 0; f < L->nfree + L->nvol; f++) x[b + L->c_s + f] = 1.0 / p->scale[b + L->c_s + f];
     }
     for (int k = 0; k < L->N; k++) {
         int b = L->ctrl0 + k * L->nctrl;

@@ -1,8 +1,8 @@
 /* test_predict - the predictive simulation's NLP (optimizer/predict.h) on a
  * small mesh: every constraint Jacobian entry and the objective gradient
  * against central differences (nlp_check_jacobian), for the sprint and the
- * marathon, fixed and free shape (spec 6.6), at the initial guess and at a
- * perturbed point. */
+ * marathon, fixed and free shape and free volumes (spec 6.6), at the initial
+ * guess and at a perturbed point. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -16,12 +16,12 @@
 #define MSK_WEIGHTS_DEFAULT "weights/Hamner_modified"
 #endif
 
-static void check_task(predict_task task, int shape_free, const char *name)
+static void check_task(predict_task task, int shape_free, int volume_free, const char *name)
 {
     char model[4096];
     test_shared_path(model, sizeof model, "models/Hamner_modified.osim");
     predict_config c = {task, 2, model, getenv("MSK_WEIGHTS") ? getenv("MSK_WEIGHTS") : MSK_WEIGHTS_DEFAULT,
-                        test_shared_dir(), NULL, NULL, NULL, 1, shape_free, 0};
+                        test_shared_dir(), NULL, NULL, NULL, 1, shape_free, 0, volume_free};
     msk_error err;
     predict_problem *p = predict_create(&c, &err);
     if (!p) {
@@ -50,9 +50,10 @@ static void check_task(predict_task task, int shape_free, const char *name)
 
 int main(void)
 {
-    check_task(PREDICT_SPRINT, 0, "sprint");
-    check_task(PREDICT_MARATHON, 0, "marathon");
-    check_task(PREDICT_SPRINT, 1, "sprint, free shape (12 factors, ties, height, BMI)");
-    check_task(PREDICT_MARATHON, 1, "marathon, free shape");
+    check_task(PREDICT_SPRINT, 0, 0, "sprint");
+    check_task(PREDICT_MARATHON, 0, 0, "marathon");
+    check_task(PREDICT_SPRINT, 1, 0, "sprint, free shape (12 factors, ties, height, BMI)");
+    check_task(PREDICT_MARATHON, 1, 0, "marathon, free shape");
+    check_task(PREDICT_SPRINT, 0, 1, "sprint, free volumes (46 pairs, ties, total volume)");
     return check_report("test_predict");
 }

@@ -22,6 +22,7 @@
 #include "dynamics_cmd.h"
 #include "muscles_cmd.h"
 #include "predict_run.h"
+#include "table1.h"
 #include "msk/cli.h"
 #include "msk/osim.h"
 #include "msk/plan.h"
@@ -33,7 +34,7 @@
 enum {
     OPT_MODEL, OPT_WEIGHTS, OPT_SCALES, OPT_VOLUMES, OPT_OUT, OPT_POSES, OPT_MUSCLE_PARAMETERS,
     OPT_INPUT, OPT_CONTACT, OPT_SHAPE, OPT_JACOBIAN, OPT_SPHERES, OPT_GAIT, OPT_JOINT_LIMITS,
-    OPT_TASK, OPT_MESH, OPT_GUESS, OPT_THREADS, OPT_MAX_ITER, OPT_RESUME,
+    OPT_TASK, OPT_MESH, OPT_GUESS, OPT_THREADS, OPT_MAX_ITER, OPT_JOBS, OPT_RESUME, OPT_ALSO_PUBLISHED,
     OPT_PAPER, OPT_ALLOW_EXTRAPOLATION, /* flags */
     NOPT
 };
@@ -42,7 +43,8 @@ enum {
 static const char *const option_names[NOPT] = {
     "--model", "--weights", "--scales", "--volumes", "--out", "--poses", "--muscle-parameters",
     "--input", "--contact", "--shape", "--jacobian", "--spheres", "--gait", "--joint-limits",
-    "--task", "--mesh", "--guess", "--threads", "--max-iter", "--resume", "--paper", "--allow-extrapolation",
+    "--task", "--mesh", "--guess", "--threads", "--max-iter", "--jobs", "--resume", "--also-published-factors",
+    "--paper", "--allow-extrapolation",
 };
 
 static const char *shared_dir(void)
@@ -473,6 +475,22 @@ done:
     return status;
 }
 
+static int run_table1(const char *const *opt, msk_error *err)
+{
+    table1_args a = {opt[OPT_MODEL], opt[OPT_WEIGHTS], shared_dir(), opt[OPT_OUT], 50, 2, 0,
+                     opt[OPT_ALSO_PUBLISHED] != NULL};
+    double v;
+    int st;
+    if (opt[OPT_MESH] && (st = msk_cli_count("optimizer table1", "--mesh", opt[OPT_MESH], 1, 1000, &v))) return st;
+    if (opt[OPT_MESH]) a.mesh = (int)v;
+    if (opt[OPT_JOBS] && (st = msk_cli_count("optimizer table1", "--jobs", opt[OPT_JOBS], 1, 64, &v))) return st;
+    if (opt[OPT_JOBS]) a.jobs = (int)v;
+    if (opt[OPT_MAX_ITER] && (st = msk_cli_count("optimizer table1", "--max-iter", opt[OPT_MAX_ITER], 1, 1e7, &v)))
+        return st;
+    if (opt[OPT_MAX_ITER]) a.max_iter = (int)v;
+    return table1_run(&a, err) ? MSK_EXIT_ERROR : 0;
+}
+
 static const msk_cli_command commands[] = {
     {"capacity",
      "--model M.osim --weights weights/NAME/ [--scales S.tsv] [--volumes V.tsv] [--paper] [--poses 20] "
@@ -498,12 +516,19 @@ static const msk_cli_command commands[] = {
      BIT(OPT_TASK) | BIT(OPT_MODEL) | BIT(OPT_WEIGHTS) | BIT(OPT_SCALES) | BIT(OPT_VOLUMES) | BIT(OPT_SHAPE) | BIT(OPT_MESH) |
          BIT(OPT_GUESS) | BIT(OPT_THREADS) | BIT(OPT_MAX_ITER) | BIT(OPT_RESUME) | BIT(OPT_OUT),
      BIT(OPT_TASK) | BIT(OPT_MODEL) | BIT(OPT_WEIGHTS) | BIT(OPT_OUT), run_predict},
+    {"table1",
+     "--model M.osim --weights weights/NAME/ [--mesh 50] [--jobs 2] [--max-iter K] [--also-published-factors] "
+     "--out reports/NAME/table1/",
+     BIT(OPT_MODEL) | BIT(OPT_WEIGHTS) | BIT(OPT_MESH) | BIT(OPT_JOBS) | BIT(OPT_MAX_ITER) | BIT(OPT_ALSO_PUBLISHED) |
+         BIT(OPT_OUT),
+     BIT(OPT_MODEL) | BIT(OPT_WEIGHTS) | BIT(OPT_OUT), run_table1},
 };
 
 int main(int argc, char **argv)
 {
     static const msk_cli cli = {
-        "optimizer", NOPT, option_names, BIT(OPT_PAPER) | BIT(OPT_ALLOW_EXTRAPOLATION) | BIT(OPT_RESUME), commands, 4,
+        "optimizer", NOPT, option_names, BIT(OPT_PAPER) | BIT(OPT_ALLOW_EXTRAPOLATION) | BIT(OPT_RESUME) |
+                                                BIT(OPT_ALSO_PUBLISHED), commands, 5,
         "capacity: maximal isometric hip, knee and ankle moments (both directions, --poses poses across the "
         "sampling range) from the vetted networks (Ipopt), the reference geometry (Ipopt) and in closed form; "
         "--paper adds uniform 0.85 / 1.15 and the paper's sprint- and marathon-optimised segment factors "
@@ -519,6 +544,8 @@ int main(int argc, char **argv)
         "--jacobian writes every non-zero derivative. --gait picks the mtp spring-damper.\n"
         "predict: the paper's predictive sprint or marathon (half gait cycle, Radau collocation, Ipopt) on the "
         "vetted networks; OUT gets summary.json, motion.mot, grf.mot, states.sto and iterate.bin (saved every "
-        "10 iterations; --resume continues from it).\n"};
+        "10 iterations; --resume continues from it).\n"
+        "table1: the paper's ten simulations in dependency order, two processes at a time, each resumable; "
+        "table1.tsv and table1.md beside the authors' values.\n"};
     return msk_cli_main(&cli, argc, argv);
 }

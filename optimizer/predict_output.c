@@ -157,9 +157,50 @@ static int write_states(predict_problem *p, const double *x, const char *path, m
     return msk_atomic_commit(a, err);
 }
 
+/* The free factors of node 1 as a `body x y z` table (msk_scale_read_tsv),
+ * and the free volume factors as `muscle factor` (cap_read_volumes): what a
+ * later case loads. */
+static int write_free_variables(predict_problem *p, const double *x, const char *out_dir, msk_error *err)
+{
+    const msk_model *m = p->model;
+    const predict_layout *L = &p->L;
+    char path[4096];
+    int base = L->slack0 + L->c_s; /* node 1 */
+    if (L->nfree) {
+        snprintf(path, sizeof path, "%s/scales.tsv", out_dir);
+        FILE *f;
+        msk_atomic_file *a = msk_atomic_open(path, &f, err);
+        if (!a) return MSK_FAIL;
+        fprintf(f, "body\tx\ty\tz\n");
+        for (int b = 1; b < m->nbody; b++) {
+            int g = p->body_group[b];
+            if (g < 0) continue;
+            fprintf(f, "%s", MSK_NAME(m, m->bodies[b].name));
+            for (int ax = 0; ax < 3; ax++) fprintf(f, "\t%.10g", phys(p, x, base + 3 * g + ax));
+            fputc('\n', f);
+        }
+        if (msk_atomic_commit(a, err)) return MSK_FAIL;
+    }
+    if (L->nvol) {
+        snprintf(path, sizeof path, "%s/volumes.tsv", out_dir);
+        FILE *f;
+        msk_atomic_file *a = msk_atomic_open(path, &f, err);
+        if (!a) return MSK_FAIL;
+        fprintf(f, "muscle\tfactor\n");
+        for (int i = 0; i < m->nmuscle; i++) {
+            int g = 0;
+            for (int j = 0; j < p->volume_group[i]; j++) g += p->volume_group[j] == j;
+            fprintf(f, "%s\t%.10g\n", MSK_NAME(m, m->muscles[i].name), phys(p, x, base + L->nfree + g));
+        }
+        if (msk_atomic_commit(a, err)) return MSK_FAIL;
+    }
+    return MSK_OK;
+}
+
 int predict_write_outputs(predict_problem *p, const double *x, const char *out_dir, msk_error *err)
 {
     char path[4096];
+    if (write_free_variables(p, x, out_dir, err)) return MSK_FAIL;
     snprintf(path, sizeof path, "%s/motion.mot", out_dir);
     if (write_motion(p, x, path, err)) return MSK_FAIL;
     snprintf(path, sizeof path, "%s/grf.mot", out_dir);

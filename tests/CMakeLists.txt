@@ -243,3 +243,9 @@ target_link_libraries(test_predict_forward PRIVATE optimizer_core)
 target_compile_definitions(test_predict_forward PRIVATE
                            MSK_WEIGHTS_DEFAULT="${CMAKE_SOURCE_DIR}/weights/Hamner_modified")
 set_tests_properties(test_predict_forward PROPERTIES TIMEOUT 300)
+
+# optimizer table1 end to end on a tiny mesh.
+add_test(NAME table1_cli
+         COMMAND ${BASH} ${CMAKE_CURRENT_SOURCE_DIR}/table1_cli.sh $<TARGET_FILE:optimizer>
+                 ${CMAKE_SOURCE_DIR}/weights/Hamner_modified)
+set_tests_properties(table1_cli PROPERTIES ENVIRONMENT "MSK_SHARED=${MSK_SHARED}")

@@ -1,0 +1,272 @@
+/* table1.c - `optimizer table1`: the paper's ten predictive simulations in
+ * dependency order, independent cases in parallel processes, each resumable,
+ * and one table beside the paper's Table 1 and the authors' values
+ * (predictive-simulation.md sections 7-8; table1.h). */
+#include <errno.h>
+#include <math.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "msk/io.h"
+#include "msk/osim.h"
+#include "msk/scale.h"
+#include "predict_run.h"
+#include "table1.h"
+
+typedef struct table1_case {
+    const char *name, *authors_case;
+    predict_task task;
+    int shape_free, volume_free;
+    int depends;                     /* case whose result it loads, or -1     */
+    const char *loads;               /* "scales.tsv" or "volumes.tsv"         */
+    /* the authors' results (spec 8) */
+    double v, tf, L, mass, h, bmi, kcal, wall_h;
+    int iterations;
+    const char *status;
+} table1_case;
+
+static const table1_case cases[] = {
+    {"sim1", "11", PREDICT_SPRINT, 0, 0, -1, NULL, 8.129, 0.23808, 1.935, 75.20, 1.8053, 23.07, 3677, 2.53, 696, "ok"},
+    {"sim2", "13", PREDICT_MARATHON, 0, 0, -1, NULL, 3.33, 0.28365, 0.945, 75.20, 1.8053, 23.07, 3267, 1.67, 920, "ok"},
+    {"sim3", "12", PREDICT_SPRINT, 1, 0, -1, NULL, 9.486, 0.20233, 1.919, 83.54, 1.8100, 25.50, 3818, 3.49, 1466, "ok"},
+    {"sim4", "14", PREDICT_MARATHON, 1, 0, -1, NULL, 3.33, 0.28080, 0.935, 54.21, 1.7600, 17.50, 2074, 1.74, 870, "ok"},
+    {"sim5", "16", PREDICT_MARATHON, 0, 0, 2, "scales.tsv", 3.33, 0.25636, 0.854, 83.35, 1.8080, 25.50, 3109, 0.89, 620,
+     "ok"},
+    {"sim6", "15", PREDICT_SPRINT, 0, 0, 3, "scales.tsv", 8.178, 0.23948, 1.958, 54.21, 1.7600, 17.50, 2535, 12.64, 5112,
+     "ok"},
+    {"sim7", "18", PREDICT_SPRINT, 0, 1, -1, NULL, 8.883, 0.23323, 2.072, 75.20, 1.8053, 23.07, 3745, 17.20, 5412, "ok"},
+    {"sim8", "17", PREDICT_MARATHON, 0, 1, -1, NULL, 3.33, 0.28116, 0.936, 75.20, 1.8053, 23.07, 3219, 1.62, 774, "ok"},
+    {"sim9", "19", PREDICT_MARATHON, 0, 0, 6, "volumes.tsv", 3.33, 0.28011, 0.933, 75.20, 1.8053, 23.07, 3277, 2.07, 882,
+     "ok"},
+    {"sim10", "20", PREDICT_SPRINT, 0, 0, 7, "volumes.tsv", 8.320, 0.24201, 2.013, 75.20, 1.8053, 23.07, 3894, 9.86, 3688,
+     "Restoration Failed"},
+};
+#define NCASE ((int)(sizeof cases / sizeof cases[0]))
+
+/* The factor sets the authors' sim5/sim6 actually loaded (spec 7-8: not
+ * what sim3/sim4 found), per group: pelvis = torso = arms, femur, tibia, foot. */
+static const double published_sim5[4][3] = {{1.2, 0.9179272, 1.1758104}, {1.2, 0.9177167, 0.8}, {0.8, 1.2, 0.8},
+                                            {0.8154901, 0.8, 0.8}};
+static const double published_sim6[4][3] = {{1.0697239, 0.8, 0.8000309}, {0.9733235, 1.0974369, 0.8},
+                                            {0.8, 1.0911625, 0.8}, {0.8, 0.8001004, 0.8}};
+static const char *const group_bodies[4][10] = {
+    {"pelvis", "torso", "humerus_r", "humerus_l", "ulna_r", "ulna_l", "radius_r", "radius_l", "hand_r", "hand_l"},
+    {"femur_r", "femur_l"}, {"tibia_r", "tibia_l"}, {"talus_r", "talus_l", "calcn_r", "calcn_l", "toes_r", "toes_l"}};
+
+static int write_published(const char *path, const double f[4][3], msk_error *err)
+{
+    FILE *o;
+    msk_atomic_file *a = msk_atomic_open(path, &o, err);
+    if (!a) return MSK_FAIL;
+    fprintf(o, "body\tx\ty\tz\n");
+    for (int g = 0; g < 4; g++)
+        for (int i = 0; i < 10 && group_bodies[g][i]; i++)
+            fprintf(o, "%s\t%.7f\t%.7f\t%.7f\n", group_bodies[g][i], f[g][0], f[g][1], f[g][2]);
+    return msk_atomic_commit(a, err);
+}
+
+/* ---- a case's state on disk ----------------------------------------------- */
+static void case_dir(const table1_args *a, const char *name, char *buf, size_t size)
+{
+    snprintf(buf, size, "%s/%s", a->out_dir, name);
+}
+
+/* The summary's status, "" when there is none. */
+static void read_status(const char *dir, char *status, size_t size)
+{
+    char path[4200];
+    snprintf(path, sizeof path, "%s/summary.json", dir);
+    status[0] = 0;
+    size_t n;
+    char *text = msk_read_file(path, &n, NULL);
+    if (!text) return;
+    const char *k = strstr(text, "\"status\": \"");
+    if (k) {
+        k += 11;
+        size_t len = strcspn(k, "\"");
+        if (len >= size) len = size - 1;
+        memcpy(status, k, len);
+        status[len] = 0;
+    }
+    free(text);
+}
+
+static double read_number(const char *dir, const char *key)
+{
+    char path[4200], pat[128];
+    snprintf(path, sizeof path, "%s/summary.json", dir);
+    snprintf(pat, sizeof pat, "\"%s\": ", key);
+    size_t n;
+    char *text = msk_read_file(path, &n, NULL);
+    if (!text) return NAN;
+    const char *k = strstr(text, pat);
+    double v = k ? strtod(k + strlen(pat), NULL) : NAN;
+    free(text);
+    return v;
+}
+
+static int finished(const char *status)
+{
+    return !strcmp(status, "Solve_Succeeded") || !strcmp(status, "Solved_To_Acceptable_Level");
+}
+
+/* ---- running one case in a child process ----------------------------------- */
+static int run_case(const table1_args *a, const table1_case *c, const char *published, msk_error *err)
+{
+    char dir[4200], dep[4200], load[4400];
+    case_dir(a, c->name, dir, sizeof dir);
+    if (published) snprintf(dir + strlen(dir), sizeof dir - strlen(dir), "_published");
+    msk_model *g = msk_osim_read(a->model_path, err);
+    if (!g) return MSK_FAIL;
+    double *factors = NULL, *c_m = NULL;
+    predict_run_args r = {{c->task, a->mesh, a->model_path, a->weights_dir, a->shared_dir, NULL, NULL, NULL, 1,
+                           c->shape_free, 0.0, c->volume_free},
+                          dir, a->max_iter, 1};
+    int status = MSK_OK;
+    if (c->depends >= 0) {
+        case_dir(a, cases[c->depends].name, dep, sizeof dep);
+        snprintf(load, sizeof load, "%s/%s", dep, c->loads);
+        if (published) snprintf(load, sizeof load, "%s", published);
+        if (!strcmp(c->loads, "scales.tsv")) {
+            factors = malloc(sizeof *factors * 3 * (size_t)g->nbody);
+            status = !factors ? msk_error_set(err, "out of memory") : msk_scale_read_tsv(g, load, factors, err);
+            r.cfg.factors = factors;
+        } else {
+            c_m = malloc(sizeof *c_m * (size_t)g->nmuscle);
+            status = !c_m ? msk_error_set(err, "out of memory") : cap_read_volumes(g, load, c_m, err);
+            r.cfg.c_m = c_m;
+        }
+    }
+    if (status == MSK_OK) status = predict_run(&r, err);
+    free(factors);
+    free(c_m);
+    msk_model_destroy(g);
+    return status;
+}
+
+static pid_t start_case(const table1_args *a, const table1_case *c, const char *published)
+{
+    char dir[4200], log[4300];
+    case_dir(a, c->name, dir, sizeof dir);
+    if (published) snprintf(dir + strlen(dir), sizeof dir - strlen(dir), "_published");
+    mkdir(dir, 0777);
+    snprintf(log, sizeof log, "%s/log.txt", dir);
+    fflush(NULL);
+    pid_t pid = fork();
+    if (pid != 0) return pid;
+    if (!freopen(log, "a", stderr) || !freopen("/dev/null", "w", stdout)) _exit(1);
+    msk_error err;
+    int st = run_case(a, c, published, &err);
+    if (st) fprintf(stderr, "optimizer table1: %s: %s\n", c->name, err.message);
+    fflush(NULL);
+    _exit(st ? 1 : 0);
+}
+
+/* ---- the table ---------------------------------------------------------------- */
+static void write_tables(const table1_args *a, int published)
+{
+    char path[4200];
+    snprintf(path, sizeof path, "%s/table1.tsv", a->out_dir);
+    FILE *t = fopen(path, "w");
+    snprintf(path, sizeof path, "%s/table1.md", a->out_dir);
+    FILE *md = fopen(path, "w");
+    if (!t || !md) {
+        if (t) fclose(t);
+        if (md) fclose(md);
+        return;
+    }
+    fprintf(t, "case\tauthors_case\ttask\tstatus\titerations\twall_h\tspeed\ttf\tstep\tmass\theight\tbmi\tkcal\t"
+               "authors_status\tauthors_iterations\tauthors_wall_h\tauthors_speed\tauthors_tf\tauthors_step\t"
+               "authors_mass\tauthors_height\tauthors_bmi\tauthors_kcal\n");
+    fprintf(md, "| case | task | status | iter | wall h | v m/s (authors) | tf s (authors) | L m (authors) | mass kg "
+                "(authors) | h m (authors) | BMI (authors) | kcal (authors) |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    for (int i = 0; i < NCASE + 2 * published; i++) {
+        const table1_case *c = i < NCASE ? &cases[i] : &cases[i == NCASE ? 4 : 5];
+        char dir[4200], status[64];
+        case_dir(a, c->name, dir, sizeof dir);
+        if (i >= NCASE) snprintf(dir + strlen(dir), sizeof dir - strlen(dir), "_published");
+        read_status(dir, status, sizeof status);
+        double v = read_number(dir, "speed"), tf = read_number(dir, "final_time"), L = read_number(dir, "step_length");
+        double mass = read_number(dir, "body_mass"), h = read_number(dir, "height"), bmi = read_number(dir, "bmi");
+        double kcal = read_number(dir, "marathon_kcal"), wall = read_number(dir, "wall_seconds") / 3600;
+        double it = read_number(dir, "iterations");
+        const char *task = c->task == PREDICT_SPRINT ? "sprint" : "marathon";
+        char label[32];
+        snprintf(label, sizeof label, "%s%s", c->name, i >= NCASE ? " (published factors)" : "");
+        fprintf(t, "%s\t%s\t%s\t%s\t%.0f\t%.3f\t%.4f\t%.5f\t%.4f\t%.2f\t%.4f\t%.2f\t%.0f\t%s\t%d\t%.2f\t%.3f\t%.5f\t%.3f\t%.2f"
+                   "\t%.4f\t%.2f\t%.0f\n",
+                label, c->authors_case, task, status[0] ? status : "not run", it, wall, v, tf, L, mass, h, bmi, kcal,
+                c->status, c->iterations, c->wall_h, c->v, c->tf, c->L, c->mass, c->h, c->bmi, c->kcal);
+        fprintf(md, "| %s | %s | %s | %.0f | %.2f | %.3f (%.3f) | %.4f (%.4f) | %.3f (%.3f) | %.2f (%.2f) | %.4f (%.4f) | "
+                    "%.2f (%.2f) | %.0f (%.0f) |\n",
+                label, task, status[0] ? status : "not run", it, wall, v, c->v, tf, c->tf, L, c->L, mass, c->mass, h,
+                c->h, bmi, c->bmi, kcal, c->kcal);
+    }
+    fclose(t);
+    fclose(md);
+}
+
+int table1_run(const table1_args *a, msk_error *err)
+{
+    mkdir(a->out_dir, 0777);
+    char pub5[4200], pub6[4200];
+    snprintf(pub5, sizeof pub5, "%s/published_sim5_scales.tsv", a->out_dir);
+    snprintf(pub6, sizeof pub6, "%s/published_sim6_scales.tsv", a->out_dir);
+    if (a->also_published &&
+        (write_published(pub5, published_sim5, err) || write_published(pub6, published_sim6, err)))
+        return MSK_FAIL;
+    int n = NCASE + (a->also_published ? 2 : 0);
+    int state[NCASE + 2] = {0}; /* 0 waiting, 1 running, 2 done, 3 failed */
+    pid_t pids[NCASE + 2] = {0};
+    for (int i = 0; i < n; i++) {
+        char dir[4200], status[64];
+        const table1_case *c = i < NCASE ? &cases[i] : &cases[i == NCASE ? 4 : 5];
+        case_dir(a, c->name, dir, sizeof dir);
+        if (i >= NCASE) snprintf(dir + strlen(dir), sizeof dir - strlen(dir), "_published");
+        read_status(dir, status, sizeof status);
+        if (finished(status)) state[i] = 2;
+    }
+    int running = 0, jobs = a->jobs > 0 ? a->jobs : 2;
+    for (;;) {
+        int waiting = 0;
+        for (int i = 0; i < n; i++) {
+            const table1_case *c = i < NCASE ? &cases[i] : &cases[i == NCASE ? 4 : 5];
+            int dep = i < NCASE ? c->depends : -1; /* the published variants load the tables above */
+            if (state[i] != 0) continue;
+            if (dep >= 0 && state[dep] == 3) { state[i] = 3; continue; }
+            waiting++;
+            if (running >= jobs || (dep >= 0 && state[dep] != 2)) continue;
+            const char *published = i == NCASE ? pub5 : i == NCASE + 1 ? pub6 : NULL;
+            pids[i] = start_case(a, c, published);
+            if (pids[i] < 0) return msk_error_set(err, "fork: %s", strerror(errno));
+            fprintf(stderr, "optimizer table1: %s started (%s)\n", c->name, published ? "published factors" : "");
+            state[i] = 1;
+            running++;
+        }
+        if (!running && !waiting) break;
+        if (!running) break; /* everything left waits on a failed case */
+        int wstatus;
+        pid_t pid = wait(&wstatus);
+        if (pid < 0) break;
+        for (int i = 0; i < n; i++)
+            if (pids[i] == pid && state[i] == 1) {
+                int ok = WIFEXITED(wstatus) && WEXITSTATUS(wstatus) == 0;
+                state[i] = ok ? 2 : 3;
+                running--;
+                fprintf(stderr, "optimizer table1: %s %s\n", cases[i < NCASE ? i : i == NCASE ? 4 : 5].name,
+                        ok ? "done" : "failed (see its log.txt)");
+            }
+        write_tables(a, a->also_published);
+    }
+    write_tables(a, a->also_published);
+    int failed = 0;
+    for (int i = 0; i < n; i++) failed += state[i] == 3;
+    printf("table1: %d cases, %d failed; %s/table1.md\n", n, failed, a->out_dir);
+    return failed ? msk_error_set(err, "%d of %d cases failed (their log.txt says why; rerun to resume)", failed, n)
+                  : MSK_OK;
+}

@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# table1_cli.sh OPTIMIZER WEIGHTS - `optimizer table1` end to end on a tiny
+# mesh (2 intervals, 1 iteration per case): the twelve cases in dependency
+# order (sim5/sim6 load sim3/sim4's factors, sim9/sim10 sim7/sim8's volumes,
+# plus the factor sets the authors loaded), table1.tsv / table1.md; with the
+# authors' factor sets the body mass, height and BMI are the authors' (spec 8:
+# 83.35 kg, 1.808 m, 25.50 and 54.21 kg, 1.760 m, 17.50).
+set -uo pipefail
+optimizer=$1 weights=$2
+here=$(cd "$(dirname "$0")" && pwd)
+source "$here/expect.sh"
+shared=${MSK_SHARED:-../shared}
+model=$shared/models/Hamner_modified.osim
+tmp=$(mktemp -d "${TMPDIR:-/tmp}/table1_cli.XXXXXX")
+trap 'rm -rf "$tmp"' EXIT
+expect 0 "" "$optimizer" table1 --model "$model" --weights "$weights" --mesh 2 --max-iter 1 --jobs 2 \
+    --also-published-factors --out "$tmp/t"
+[[ $(grep -c '^| sim' "$tmp/t/table1.md") == 12 ]] || fail "table1.md: $(grep -c '^| sim' "$tmp/t/table1.md") case rows"
+[[ $(wc -l <"$tmp/t/table1.tsv") == 13 ]] || fail "table1.tsv: $(wc -l <"$tmp/t/table1.tsv") lines"
+for c in sim1 sim3 sim5 sim9 sim10 sim5_published; do
+    [[ -s $tmp/t/$c/summary.json ]] || fail "no $c/summary.json"
+done
+[[ -s $tmp/t/sim3/scales.tsv && -s $tmp/t/sim7/volumes.tsv ]] || fail "sim3 scales.tsv / sim7 volumes.tsv missing"
+grep -q "resuming\|mesh 2" "$tmp/t/sim5/log.txt" || fail "sim5 has no log"
+# sim5 (published) body = the authors' case 16 body
+awk -F'\t' '$1 == "sim5 (published factors)" {
+    if ($10 < 83.34 || $10 > 83.36 || $11 < 1.8075 || $11 > 1.8085 || $12 < 25.49 || $12 > 25.51) exit 1; f = 1}
+    END {exit !f}' "$tmp/t/table1.tsv" || fail "sim5 with the authors' factors: not 83.35 kg, 1.808 m, BMI 25.50"
+awk -F'\t' '$1 == "sim6 (published factors)" {
+    if ($10 < 54.20 || $10 > 54.22 || $11 < 1.7595 || $11 > 1.7605 || $12 < 17.49 || $12 > 17.51) exit 1; f = 1}
+    END {exit !f}' "$tmp/t/table1.tsv" || fail "sim6 with the authors' factors: not 54.21 kg, 1.760 m, BMI 17.50"
+expect 2 "" "$optimizer" table1 --model "$model" --weights "$weights"
+summary

@@ -511,7 +511,7 @@ static const msk_cli_command commands[] = {
      BIT(OPT_MODEL) | BIT(OPT_WEIGHTS) | BIT(OPT_INPUT), run_muscles},
     {"predict",
      "--task sprint|marathon --model M.osim --weights weights/NAME/ [--scales S.tsv] [--volumes V.tsv|free] "
-     "[--shape free] [--mesh 50] [--guess MOTION.mot] [--threads N] [--max-iter K] [--resume] "
+     "[--shape free] [--mesh 50] [--guess MOTION.mot|SOLUTION] [--threads N] [--max-iter K] [--resume] "
      "--out reports/NAME/predict/CASE/",
      BIT(OPT_TASK) | BIT(OPT_MODEL) | BIT(OPT_WEIGHTS) | BIT(OPT_SCALES) | BIT(OPT_VOLUMES) | BIT(OPT_SHAPE) | BIT(OPT_MESH) |
          BIT(OPT_GUESS) | BIT(OPT_THREADS) | BIT(OPT_MAX_ITER) | BIT(OPT_RESUME) | BIT(OPT_OUT),

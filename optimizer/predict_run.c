@@ -144,8 +144,29 @@ int predict_run(const predict_run_args *a, msk_error *err)
 {
     double t0 = now();
     if (make_dir(a->out_dir, err)) return MSK_FAIL;
-    predict_problem *p = predict_create(&a->cfg, err);
+    /* --guess SOLUTION: a solution.bin (or a folder holding one) of the same
+       problem, instead of a motion */
+    predict_config cfg = a->cfg;
+    char guess_bin[4200] = "";
+    if (cfg.guess_motion) {
+        struct stat st;
+        size_t n = strlen(cfg.guess_motion);
+        if (!stat(cfg.guess_motion, &st) && S_ISDIR(st.st_mode))
+            snprintf(guess_bin, sizeof guess_bin, "%s/solution.bin", cfg.guess_motion);
+        else if (n > 4 && !strcmp(cfg.guess_motion + n - 4, ".bin"))
+            snprintf(guess_bin, sizeof guess_bin, "%s", cfg.guess_motion);
+        if (guess_bin[0]) cfg.guess_motion = NULL;
+    }
+    predict_problem *p = predict_create(&cfg, err);
     if (!p) return MSK_FAIL;
+    if (guess_bin[0]) {
+        int got = read_vector(guess_bin, p, p->nlp.x0, err);
+        if (got <= 0) {
+            if (got == 0) msk_error_set(err, "%s: cannot open the guess solution", guess_bin);
+            predict_destroy(p);
+            return MSK_FAIL;
+        }
+    }
     char iterate_path[4096], solution_path[4096], summary_path[4096];
     snprintf(iterate_path, sizeof iterate_path, "%s/iterate.bin", a->out_dir);
     snprintf(solution_path, sizeof solution_path, "%s/solution.bin", a->out_dir);

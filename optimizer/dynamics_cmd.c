@@ -96,10 +96,7 @@ int dynamics_command(const dynamics_command_args *a, FILE *out, msk_error *err)
     command_state s = {0};
     int status = command_setup(a, &s, err);
     FILE *jf = NULL;
-    if (status == MSK_OK && a->jacobian) {
-        if (!(s.jfile = msk_atomic_open(a->jacobian, &jf, err))) status = MSK_FAIL;
-        else fprintf(jf, "row\toutput\tinput\tvalue\n");
-    }
+    if (status == MSK_OK && a->jacobian && !(s.jfile = table_open_jacobian(a->jacobian, &jf, err))) status = MSK_FAIL;
     msk_skeleton_layout L;
     if (status == MSK_OK) {
         msk_skeleton_get_layout(s.sk, &L);

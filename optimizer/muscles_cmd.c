@@ -160,10 +160,7 @@ int muscles_command(const muscles_command_args *a, FILE *out, msk_error *err)
     command_state s = {0};
     int status = command_setup(a, &s, err);
     FILE *jf = NULL;
-    if (status == MSK_OK && a->jacobian) {
-        if (!(s.jfile = msk_atomic_open(a->jacobian, &jf, err))) status = MSK_FAIL;
-        else fprintf(jf, "row\toutput\tinput\tvalue\n");
-    }
+    if (status == MSK_OK && a->jacobian && !(s.jfile = table_open_jacobian(a->jacobian, &jf, err))) status = MSK_FAIL;
     msk_muscle_set_layout L;
     if (status == MSK_OK) {
         msk_muscle_set_get_layout(s.set, &L);

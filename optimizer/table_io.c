@@ -1,6 +1,7 @@
 /* table_io.c - TSV columns, rows and long-form Jacobians (table_io.h). */
 #include <string.h>
 
+#include "msk/io.h"
 #include "table_io.h"
 
 int table_map_columns(const msk_tsv *t, int n, table_name_fn name, const void *ctx, const char *expected,
@@ -57,4 +58,11 @@ void table_write_jacobian(FILE *f, int row, int noutput, int ninput, const int *
             double v = jac[(size_t)o * ninput + i];
             if (v != 0.0) jacobian_line(f, row, o, i, v, out_name, in_name, ctx);
         }
+}
+
+msk_atomic_file *table_open_jacobian(const char *path, FILE **f, msk_error *err)
+{
+    msk_atomic_file *a = msk_atomic_open(path, f, err);
+    if (a) fprintf(*f, "row\toutput\tinput\tvalue\n");
+    return a;
 }

@@ -27,4 +27,8 @@ void table_write_row(FILE *f, int n, const double *v);
 void table_write_jacobian(FILE *f, int row, int noutput, int ninput, const int *rows, const int *cols, int nnz,
                           const double *jac, table_name_fn out_name, table_name_fn in_name, const void *ctx);
 
+/* The Jacobian file, written whole (msk/io.h), with its header line; NULL
+ * with err set when it cannot be created. */
+struct msk_atomic_file *table_open_jacobian(const char *path, FILE **f, msk_error *err);
+
 #endif

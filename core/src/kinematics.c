@@ -13,6 +13,7 @@
 
 #include "msk/function.h"
 #include "msk/kinematics.h"
+#include "mat3.h"
 
 msk_data *msk_data_create(const msk_model *m)
 {
@@ -71,47 +72,6 @@ void msk_data_default_pose(const msk_model *m, msk_data *d)
     }
 }
 
-/* ---- small 3x3 helpers (row-major) -------------------------------------- */
-static void mat_mul(const double A[9], const double B[9], double C[9])
-{
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++)
-            C[3 * i + j] = A[3 * i] * B[j] + A[3 * i + 1] * B[3 + j] + A[3 * i + 2] * B[6 + j];
-}
-
-/* C = A * B^T */
-static void mat_mul_transpose(const double A[9], const double B[9], double C[9])
-{
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++)
-            C[3 * i + j] = A[3 * i] * B[3 * j] + A[3 * i + 1] * B[3 * j + 1] + A[3 * i + 2] * B[3 * j + 2];
-}
-
-static void mat_vec(const double A[9], const double v[3], double out[3])
-{
-    out[0] = A[0] * v[0] + A[1] * v[1] + A[2] * v[2];
-    out[1] = A[3] * v[0] + A[4] * v[1] + A[5] * v[2];
-    out[2] = A[6] * v[0] + A[7] * v[1] + A[8] * v[2];
-}
-
-static void cross(const double a[3], const double b[3], double out[3])
-{
-    out[0] = a[1] * b[2] - a[2] * b[1];
-    out[1] = a[2] * b[0] - a[0] * b[2];
-    out[2] = a[0] * b[1] - a[1] * b[0];
-}
-
-/* Rotation by angle about unit axis a (Rodrigues). */
-static void axis_rotation(const double a[3], double angle, double R[9])
-{
-    double c = cos(angle), s = sin(angle), t = 1.0 - c;
-    R[0] = t * a[0] * a[0] + c;        R[1] = t * a[0] * a[1] - s * a[2]; R[2] = t * a[0] * a[2] + s * a[1];
-    R[3] = t * a[0] * a[1] + s * a[2]; R[4] = t * a[1] * a[1] + c;        R[5] = t * a[1] * a[2] - s * a[0];
-    R[6] = t * a[0] * a[2] - s * a[1]; R[7] = t * a[1] * a[2] + s * a[0]; R[8] = t * a[2] * a[2] + c;
-}
-
-static const double identity[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
-
 /* Per-axis value and derivative of a joint's six functions at q. */
 static void axis_values(const msk_model *m, const msk_joint *jt, const double *q,
                         double value[6], double slope[6])
@@ -129,7 +89,7 @@ static void axis_values(const msk_model *m, const msk_joint *jt, const double *q
 static void joint_transform(const double value[6], const msk_joint *jt,
                             double R[9], double t[3], double axis_in_f[3][3])
 {
-    memcpy(R, identity, sizeof identity);
+    memcpy(R, mat3_identity, sizeof mat3_identity);
     for (int i = 0; i < 3; i++) {
         mat_vec(R, jt->axes[i].axis, axis_in_f[i]);
         if (value[i] != 0.0) {
@@ -213,7 +173,7 @@ static void apply_couplers(const msk_model *m, msk_data *d)
 void msk_kinematics(const msk_model *m, msk_data *d)
 {
     apply_couplers(m, d);
-    memcpy(d->body_rot, identity, sizeof identity);
+    memcpy(d->body_rot, mat3_identity, sizeof mat3_identity);
     d->body_pos[0] = d->body_pos[1] = d->body_pos[2] = 0.0;
     for (int o = 0; o < m->njoint; o++)
         joint_kinematics(m, &m->joints[m->joint_order[o]], d);
@@ -237,7 +197,7 @@ int msk_kinematics_chain(const msk_model *m, int nbody, const int *bodies, int *
 void msk_kinematics_joints(const msk_model *m, msk_data *d, int njoint, const int *joints)
 {
     apply_couplers(m, d);
-    memcpy(d->body_rot, identity, sizeof identity);
+    memcpy(d->body_rot, mat3_identity, sizeof mat3_identity);
     d->body_pos[0] = d->body_pos[1] = d->body_pos[2] = 0.0;
     for (int i = 0; i < njoint; i++) joint_kinematics(m, &m->joints[joints[i]], d);
 }

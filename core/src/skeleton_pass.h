@@ -26,6 +26,7 @@
 #include <string.h>
 
 #include "dual.h"
+#include "mat3.h"
 #include "msk/function.h"
 #include "skeleton_internal.h"
 
@@ -96,36 +97,6 @@ static void pass_work_map(const msk_skeleton *sk, void *base, pass_work *w)
 }
 
 size_t ENTRY(skeleton_work_size_)(const msk_skeleton *sk) { return pass_work_size(sk); }
-
-/* ---- plain 3x3 helpers (row-major), as kinematics.c ------------------------ */
-static void mat_mul(const double A[9], const double B[9], double C[9])
-{
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++)
-            C[3 * i + j] = A[3 * i] * B[j] + A[3 * i + 1] * B[3 + j] + A[3 * i + 2] * B[6 + j];
-}
-
-static void mat_mul_transpose(const double A[9], const double B[9], double C[9])
-{
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++)
-            C[3 * i + j] = A[3 * i] * B[3 * j] + A[3 * i + 1] * B[3 * j + 1] + A[3 * i + 2] * B[3 * j + 2];
-}
-
-static void mat_vec(const double A[9], const double v[3], double out[3])
-{
-    for (int e = 0; e < 3; e++) out[e] = A[3 * e] * v[0] + A[3 * e + 1] * v[1] + A[3 * e + 2] * v[2];
-}
-
-static void axis_rotation(const double a[3], double angle, double R[9])
-{
-    double c = cos(angle), s = sin(angle), t = 1.0 - c;
-    R[0] = t * a[0] * a[0] + c;        R[1] = t * a[0] * a[1] - s * a[2]; R[2] = t * a[0] * a[2] + s * a[1];
-    R[3] = t * a[0] * a[1] + s * a[2]; R[4] = t * a[1] * a[1] + c;        R[5] = t * a[1] * a[2] - s * a[0];
-    R[6] = t * a[0] * a[2] - s * a[1]; R[7] = t * a[1] * a[2] + s * a[0]; R[8] = t * a[2] * a[2] + c;
-}
-
-static const double identity3[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
 
 /* ---- shape: mass properties from the factors ------------------------------ */
 /* SimTK::isNumericallyEqual, as the ScaleTool decides "uniform". */
@@ -399,7 +370,7 @@ static void joint_pass(const msk_skeleton *sk, pass_work *w, int ji, int motion)
 
     /* Rotations: axis i is fixed in the frame after rotations 0..i-1. */
     double R_FM[9], Rt[9];
-    memcpy(R_FM, identity3, sizeof R_FM);
+    memcpy(R_FM, mat3_identity, sizeof R_FM);
     dn phi[3];
     v3_copy(phi, P->phi);
     for (int i = 0; i < 3; i++) {
@@ -409,7 +380,7 @@ static void joint_pass(const msk_skeleton *sk, pass_work *w, int ji, int motion)
         mat_vec(R_GF, a_f, u_g);
         if (motion && ax[i].active) {
             dn s[6];
-            rot_apply_const(s, identity3, phi, u_g);   /* u with tangent phi x u */
+            rot_apply_const(s, mat3_identity, phi, u_g);   /* u with tangent phi x u */
             v3_cross(s + 3, p_M, s);                   /* p_M x u                */
             move_along(V, A, s, &ax[i], &w->S[6 * jt->axes[i].coord]);
         }
@@ -437,7 +408,7 @@ static void joint_pass(const msk_skeleton *sk, pass_work *w, int ji, int motion)
 static void ground_state(pass_work *w)
 {
     body_state *G = &w->body[0];
-    memcpy(G->R, identity3, sizeof G->R);
+    memcpy(G->R, mat3_identity, sizeof G->R);
     for (int e = 0; e < 3; e++) {
         dn_const(&G->phi[e], 0.0);
         dn_const(&G->p[e], 0.0);

@@ -34,7 +34,7 @@
 enum {
     OPT_MODEL, OPT_WEIGHTS, OPT_SCALES, OPT_VOLUMES, OPT_OUT, OPT_POSES, OPT_MUSCLE_PARAMETERS,
     OPT_INPUT, OPT_CONTACT, OPT_SHAPE, OPT_JACOBIAN, OPT_SPHERES, OPT_GAIT, OPT_JOINT_LIMITS,
-    OPT_TASK, OPT_MESH, OPT_GUESS, OPT_THREADS, OPT_MAX_ITER, OPT_JOBS, OPT_RESUME, OPT_ALSO_PUBLISHED,
+    OPT_TASK, OPT_MESH, OPT_GUESS, OPT_THREADS, OPT_MAX_ITER, OPT_JOBS, OPT_RESUME, OPT_ALSO_PUBLISHED, OPT_EVALUATE,
     OPT_PAPER, OPT_ALLOW_EXTRAPOLATION, /* flags */
     NOPT
 };
@@ -44,6 +44,7 @@ static const char *const option_names[NOPT] = {
     "--model", "--weights", "--scales", "--volumes", "--out", "--poses", "--muscle-parameters",
     "--input", "--contact", "--shape", "--jacobian", "--spheres", "--gait", "--joint-limits",
     "--task", "--mesh", "--guess", "--threads", "--max-iter", "--jobs", "--resume", "--also-published-factors",
+    "--evaluate",
     "--paper", "--allow-extrapolation",
 };
 
@@ -433,7 +434,7 @@ static int run_predict(const char *const *opt, msk_error *err)
     if (!g) return MSK_EXIT_ERROR;
     predict_run_args a = {{PREDICT_SPRINT, 50, opt[OPT_MODEL], opt[OPT_WEIGHTS], shared_dir(), opt[OPT_GUESS], NULL,
                            NULL, 0, 0, 0.0, 0},
-                          opt[OPT_OUT], 0, opt[OPT_RESUME] != NULL};
+                          opt[OPT_OUT], 0, opt[OPT_RESUME] != NULL, opt[OPT_EVALUATE] != NULL};
     double *factors = NULL, *c_m = NULL, v;
     int status = MSK_EXIT_ERROR;
     if (!strcmp(opt[OPT_TASK], "marathon")) a.cfg.task = PREDICT_MARATHON;
@@ -511,10 +512,10 @@ static const msk_cli_command commands[] = {
      BIT(OPT_MODEL) | BIT(OPT_WEIGHTS) | BIT(OPT_INPUT), run_muscles},
     {"predict",
      "--task sprint|marathon --model M.osim --weights weights/NAME/ [--scales S.tsv] [--volumes V.tsv|free] "
-     "[--shape free] [--mesh 50] [--guess MOTION.mot|SOLUTION] [--threads N] [--max-iter K] [--resume] "
+     "[--shape free] [--mesh 50] [--guess MOTION.mot|SOLUTION] [--threads N] [--max-iter K] [--resume] [--evaluate] "
      "--out reports/NAME/predict/CASE/",
      BIT(OPT_TASK) | BIT(OPT_MODEL) | BIT(OPT_WEIGHTS) | BIT(OPT_SCALES) | BIT(OPT_VOLUMES) | BIT(OPT_SHAPE) | BIT(OPT_MESH) |
-         BIT(OPT_GUESS) | BIT(OPT_THREADS) | BIT(OPT_MAX_ITER) | BIT(OPT_RESUME) | BIT(OPT_OUT),
+         BIT(OPT_GUESS) | BIT(OPT_THREADS) | BIT(OPT_MAX_ITER) | BIT(OPT_RESUME) | BIT(OPT_EVALUATE) | BIT(OPT_OUT),
      BIT(OPT_TASK) | BIT(OPT_MODEL) | BIT(OPT_WEIGHTS) | BIT(OPT_OUT), run_predict},
     {"table1",
      "--model M.osim --weights weights/NAME/ [--mesh 50] [--jobs 2] [--max-iter K] [--also-published-factors] "
@@ -528,7 +529,7 @@ int main(int argc, char **argv)
 {
     static const msk_cli cli = {
         "optimizer", NOPT, option_names, BIT(OPT_PAPER) | BIT(OPT_ALLOW_EXTRAPOLATION) | BIT(OPT_RESUME) |
-                                                BIT(OPT_ALSO_PUBLISHED), commands, 5,
+                                                BIT(OPT_ALSO_PUBLISHED) | BIT(OPT_EVALUATE), commands, 5,
         "capacity: maximal isometric hip, knee and ankle moments (both directions, --poses poses across the "
         "sampling range) from the vetted networks (Ipopt), the reference geometry (Ipopt) and in closed form; "
         "--paper adds uniform 0.85 / 1.15 and the paper's sprint- and marathon-optimised segment factors "

@@ -87,6 +87,7 @@ static int on_iteration(void *user, int iter, double obj, double inf_pr, double 
 static const char *status_name(int s)
 {
     switch (s) {
+    case -100: return "Evaluated_Only";
     case 0: return "Solve_Succeeded";
     case 1: return "Solved_To_Acceptable_Level";
     case 2: return "Infeasible_Problem_Detected";
@@ -191,7 +192,11 @@ int predict_run(const predict_run_args *a, msk_error *err)
     double *x = malloc(sizeof(double) * np->nx);
     nlp_result r = {0};
     if (!x) status = msk_error_set(err, "out of memory");
-    if (status == MSK_OK) status = nlp_solve(np, &o, x, &r, err);
+    if (status == MSK_OK && a->evaluate_only) { /* the starting point's outputs, no solve */
+        memcpy(x, np->x0, sizeof(double) * np->nx);
+        r.status = -100;
+    } else if (status == MSK_OK)
+        status = nlp_solve(np, &o, x, &r, err);
     if (status == MSK_OK && g.save_failed) status = msk_error_set(err, "%s", g.save_err.message);
     if (status == MSK_OK) status = write_vector(solution_path, p, x, err);
     if (status == MSK_OK) status = write_vector(iterate_path, p, x, err);
@@ -210,8 +215,8 @@ int predict_run(const predict_run_args *a, msk_error *err)
                now() - t0, s.speed, s.tf, s.step_length, s.objective, s.kcal);
     /* Stopping at the --max-iter asked for is what the user wanted (CI runs,
        resumable chunks); every other unsuccessful end is an error. */
-    int asked_stop = r.status == -1 && a->max_iter > 0;
-    if (status == MSK_OK && asked_stop)
+    int asked_stop = (r.status == -1 && a->max_iter > 0) || r.status == -100;
+    if (status == MSK_OK && asked_stop && r.status == -1)
         fprintf(stderr, "optimizer predict: stopped at --max-iter %d, not converged (--resume continues)\n",
                 a->max_iter);
     if (status == MSK_OK && r.status != 0 && r.status != 1 && !asked_stop)

@@ -23,6 +23,9 @@ typedef struct predict_run_args {
     const char *out_dir;
     int max_iter;                    /* 0: no limit but Ipopt's 100000        */
     int resume;
+    /* no solve: the outputs of the starting point (--guess SOLUTION or the
+       --resume iterate), e.g. the report of a saved solution */
+    int evaluate_only;
 } predict_run_args;
 
 int predict_run(const predict_run_args *a, msk_error *err);

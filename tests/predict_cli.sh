@@ -49,6 +49,10 @@ expect 0 "" pred --task sprint --max-iter 3 --resume --out "$tmp/sprint"
 grep -q "resuming from .*iterate.bin" "$tmp/err" || fail "--resume did not start from the iterate"
 expect 1 "iterate of another problem" "$optimizer" predict --model "$model" --weights "$weights" --mesh 8 \
     --task sprint --max-iter 1 --resume --out "$tmp/sprint"
+# --evaluate: the outputs of a saved solution, no solve
+expect 0 "" pred --task sprint --guess "$tmp/sprint" --evaluate --out "$tmp/evaluated"
+grep -q '"status": "Evaluated_Only"' "$tmp/evaluated/summary.json" || fail "--evaluate: summary status"
+cmp -s "$tmp/sprint/solution.bin" "$tmp/evaluated/solution.bin" || fail "--evaluate changed the solution"
 # usage
 expect 2 "" "$optimizer" predict --task sprint --model "$model" --weights "$weights"
 expect 1 "--task: 'walk' is not sprint or marathon" pred --task walk --out "$tmp/w"

@@ -8,16 +8,11 @@
 #include <stdlib.h>
 #include <time.h>
 
+#include "bench_util.h"
+
 #include "capacity.h"
 #include "msk/osim.h"
 #include "msk/plan.h"
-
-static double now(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
 
 int main(int argc, char **argv)
 {
@@ -34,13 +29,13 @@ int main(int argc, char **argv)
     cap_model gen;
     msk_plan plan;
     for (int i = 0; i < 3 * g->nbody; i++) f[i] = 1;
-    double t0 = now();
+    double t0 = bench_now();
     if (msk_muscle_read_parameters(params, g, sigma, NULL, NULL, &err) || cap_networks_load(&nets, g, model_path, weights, &err) ||
         cap_model_build(&gen, g, &nets, "generic", f, NULL, sigma, &err) || msk_plan_load(&plan, NULL, g, &err)) {
         fprintf(stderr, "%s\n", err.message);
         return 1;
     }
-    double t_load = now() - t0;
+    double t_load = bench_now() - t0;
     printf("load: vetted.json + SHA-256 + 92 networks + generic parameters: %.1f ms\n", 1e3 * t_load);
     nlp_options o = {.tol = 1e-8};
     printf("coordinate\tdirection\tmuscles\tsolves\tnet_ms_per_solve\tnet_iterations_mean\tref_ms_per_solve\t"
@@ -56,21 +51,21 @@ int main(int argc, char **argv)
                 double q = plan.range_lo[c] + (plan.range_hi[c] - plan.range_lo[c]) * p / 19.0, v;
                 cap_problem cp;
                 nlp_result r;
-                double a = now();
+                double a = bench_now();
                 if (cap_problem_setup(&cp, g, &nets, &gen, c, q, dir ? -1 : 1, 1, &err) ||
                     cap_solve(&cp, &o, &v, &r, &err)) { fprintf(stderr, "%s\n", err.message); return 1; }
-                double b = now();
+                double b = bench_now();
                 for (int rep = 0; rep < 100; rep++) v = cap_oracle(&cp, NULL, NULL);
-                double cc = now();
+                double cc = bench_now();
                 nm = cp.n;
                 cap_problem_free(&cp);
                 tn += b - a;
                 to += (cc - b) / 100;
                 it += r.iterations;
-                a = now();
+                a = bench_now();
                 if (cap_problem_setup(&cp, g, &nets, &gen, c, q, dir ? -1 : 1, 0, &err) ||
                     cap_solve(&cp, &o, &v, &r, &err)) { fprintf(stderr, "%s\n", err.message); return 1; }
-                tr += now() - a;
+                tr += bench_now() - a;
                 cap_problem_free(&cp);
                 n++;
             }

@@ -12,6 +12,8 @@
 #include <string.h>
 #include <time.h>
 
+#include "bench_util.h"
+
 #include "capacity.h"
 #include "msk/muscle.h"
 #include "msk/muscles.h"
@@ -19,30 +21,14 @@
 
 #define NSTATE 32
 
-static double now(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
-
-static double uniform(unsigned long long *s, double lo, double hi)
-{
-    unsigned long long z = (*s += 0x9e3779b97f4a7c15ULL);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-    z ^= z >> 31;
-    return lo + (hi - lo) * ((double)(z >> 11) * 0x1.0p-53);
-}
-
 static double time_us(msk_muscle_set *set, msk_muscle_set_data *d, const double *x, int ninput, double *out,
                       double *jac, int n)
 {
     double best = INFINITY;
     for (int round = 0; round < 5; round++) {
-        double t0 = now();
+        double t0 = bench_now();
         for (int i = 0; i < n; i++) msk_muscle_set_eval(set, d, x + (size_t)(i % NSTATE) * ninput, out, jac);
-        best = fmin(best, (now() - t0) / n);
+        best = fmin(best, (bench_now() - t0) / n);
     }
     return 1e6 * best;
 }
@@ -86,14 +72,14 @@ int main(int argc, char **argv)
     for (int s = 0; s < NSTATE; s++) {
         double *xs = x + (size_t)s * L.ninput;
         for (int k = 0; k < L.ncoord; k++) {
-            xs[L.q + k] = uniform(&seed, -0.3, 0.3);
-            xs[L.qdot + k] = uniform(&seed, -3, 3);
+            xs[L.q + k] = bench_uniform(&seed, -0.3, 0.3);
+            xs[L.qdot + k] = bench_uniform(&seed, -3, 3);
         }
-        for (int i = 0; i < 3 * (L.nbody - 1); i++) xs[L.scale + i] = uniform(&seed, 0.85, 1.15);
+        for (int i = 0; i < 3 * (L.nbody - 1); i++) xs[L.scale + i] = bench_uniform(&seed, 0.85, 1.15);
         for (int i = 0; i < L.nmuscle; i++) {
-            xs[L.activation + i] = uniform(&seed, 0.05, 1);
-            xs[L.tendon_force + i] = uniform(&seed, 0.05, 1);
-            xs[L.tendon_force_rate + i] = uniform(&seed, -10, 10);
+            xs[L.activation + i] = bench_uniform(&seed, 0.05, 1);
+            xs[L.tendon_force + i] = bench_uniform(&seed, 0.05, 1);
+            xs[L.tendon_force_rate + i] = bench_uniform(&seed, -10, 10);
             xs[L.volume + i] = 1.0;
         }
     }

@@ -10,14 +10,9 @@
 #include <string.h>
 #include <time.h>
 
-#include "predict.h"
+#include "bench_util.h"
 
-static double now(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
+#include "predict.h"
 
 int main(int argc, char **argv)
 {
@@ -42,14 +37,14 @@ int main(int argc, char **argv)
         double tj = INFINITY, tg = INFINITY;
         for (int round = 0; round < 5; round++) {
             x[0] *= 1 + 1e-12; /* a new point: nothing cached */
-            double t0 = now();
+            double t0 = bench_now();
             nlp_eval_jac(np, x, jac);
             np->obj(np->obj_ctx, x, grad);
-            tj = fmin(tj, now() - t0);
+            tj = fmin(tj, bench_now() - t0);
             x[0] *= 1 + 1e-12;
-            t0 = now();
+            t0 = bench_now();
             nlp_eval_g(np, x, g);
-            tg = fmin(tg, now() - t0);
+            tg = fmin(tg, bench_now() - t0);
         }
         printf("%d\t%.1f\t%.1f\t2000-3200\n", threads, 1e3 * tj, 1e3 * tg);
         free(x); free(g); free(jac); free(grad);

@@ -13,28 +13,14 @@
 #include <string.h>
 #include <time.h>
 
+#include "bench_util.h"
+
 #include "msk/contact.h"
 #include "msk/osim.h"
 #include "msk/skeleton.h"
 #include "simbody_shim.h"
 
 #define NSTATE 64
-
-static double now(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
-
-static double uniform(unsigned long long *s, double lo, double hi)
-{
-    unsigned long long z = (*s += 0x9e3779b97f4a7c15ULL);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-    z ^= z >> 31;
-    return lo + (hi - lo) * ((double)(z >> 11) * 0x1.0p-53);
-}
 
 typedef struct states {
     int nc, nb;
@@ -48,9 +34,9 @@ static double time_us(kernel k, void *ctx, const states *s, int n)
 {
     double best = INFINITY;
     for (int round = 0; round < 5; round++) {
-        double t0 = now();
+        double t0 = bench_now();
         for (int i = 0; i < n; i++) k(ctx, s, i % NSTATE);
-        best = fmin(best, (now() - t0) / n);
+        best = fmin(best, (bench_now() - t0) / n);
     }
     return 1e6 * best;
 }
@@ -114,13 +100,13 @@ int main(int argc, char **argv)
     s.f = malloc(sizeof(double) * NSTATE * 3 * s.nb);
     unsigned long long seed = 1;
     for (int i = 0; i < NSTATE * s.nc; i++) {
-        s.q[i] = uniform(&seed, -0.5, 0.5);
-        s.qd[i] = uniform(&seed, -3, 3);
-        s.qdd[i] = uniform(&seed, -50, 50);
+        s.q[i] = bench_uniform(&seed, -0.5, 0.5);
+        s.qd[i] = bench_uniform(&seed, -3, 3);
+        s.qdd[i] = bench_uniform(&seed, -50, 50);
     }
     /* pelvis_ty near the floor so that both feet are in contact or close */
-    for (int i = 0; i < NSTATE; i++) s.q[i * s.nc + 4] = uniform(&seed, 0.85, 0.95);
-    for (int i = 0; i < NSTATE * 3 * s.nb; i++) s.f[i] = uniform(&seed, 0.8, 1.2);
+    for (int i = 0; i < NSTATE; i++) s.q[i * s.nc + 4] = bench_uniform(&seed, 0.85, 0.95);
+    for (int i = 0; i < NSTATE * 3 * s.nb; i++) s.f[i] = bench_uniform(&seed, 0.8, 1.2);
     double tv = time_us(value, &x, &s, n), tj = time_us(value_jacobian, &x, &s, n / 10 + 1);
     double ts = time_us(simbody, &x, &s, n);
     /* one body for all points (a fixed-shape problem): the height is reused */

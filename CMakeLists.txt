@@ -30,6 +30,13 @@ if(MSK_NATIVE)
 else()
   message(STATUS "MSK_FAST_FLAGS: no -march (the compiler's default target)")
 endif()
+# The branch-free libm replacements (core/src/vector_math.h) and the code
+# that calls them: the hot flags without -fassociative-math, which would
+# fold their exact range reductions ((x - k hi) - k lo) and e.g. 2^k p +
+# (2^k - 1) into forms that lose the low bits. No loop there needs it: they
+# vectorise over independent lanes, without reductions.
+set(MSK_VECTOR_MATH_FLAGS ${MSK_FAST_FLAGS})
+list(REMOVE_ITEM MSK_VECTOR_MATH_FLAGS -fassociative-math)
 
 set(CMAKE_C_STANDARD 11)
 set(CMAKE_C_STANDARD_REQUIRED ON)

@@ -7,12 +7,16 @@ target_include_directories(msk
   PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(msk PUBLIC LibXml2::LibXml2 m OpenMP::OpenMP_C)
-# The network evaluator and the skeleton's two passes (values; 24-lane
-# tangents) are hot loops of every later stage (MSK_FAST_FLAGS: see the
+# The network evaluators (one network; eight side by side) and the
+# skeleton's two passes (values; 24-lane tangents) are hot loops of every later stage (MSK_FAST_FLAGS: see the
 # top-level CMakeLists.txt); msk_mlp_check's isfinite stays valid.
-set_source_files_properties(src/mlp.c src/skeleton_value.c src/skeleton_tangent.c
+set_source_files_properties(src/mlp.c src/mlp_group.c src/skeleton_value.c src/skeleton_tangent.c
                             src/muscle_point_value.c src/muscle_point_tangent.c
                             PROPERTIES COMPILE_OPTIONS "${MSK_FAST_FLAGS}")
+# The muscles' vectorised value path: vector_math.h's range reductions need
+# the hot flags without reassociation (MSK_VECTOR_MATH_FLAGS, top level).
+set_source_files_properties(src/muscle_point_vector.c
+                            PROPERTIES COMPILE_OPTIONS "${MSK_VECTOR_MATH_FLAGS}")
 
 # dataset.c: serial HDF5 (the top level sets HDF5_PREFER_PARALLEL OFF; found
 # again here so core/ states its own dependency). The headers stay private:

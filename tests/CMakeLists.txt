@@ -207,6 +207,7 @@ target_link_libraries(test_skeleton_simbody PRIVATE validator_core)
 # test_muscle_set: the predictive simulations' muscles with the committed
 # vetted networks (loaded through optimizer_core's cap_networks_load).
 target_link_libraries(test_muscle_set PRIVATE optimizer_core)
+target_include_directories(test_muscle_set PRIVATE ${CMAKE_SOURCE_DIR}/core/src)
 target_compile_definitions(test_muscle_set PRIVATE
                            MSK_WEIGHTS_DEFAULT="${CMAKE_SOURCE_DIR}/weights/Hamner_modified")
 
@@ -249,3 +250,8 @@ add_test(NAME table1_cli
          COMMAND ${BASH} ${CMAKE_CURRENT_SOURCE_DIR}/table1_cli.sh $<TARGET_FILE:optimizer>
                  ${CMAKE_SOURCE_DIR}/weights/Hamner_modified)
 set_tests_properties(table1_cli PROPERTIES ENVIRONMENT "MSK_SHARED=${MSK_SHARED}")
+
+# test_vector_math: core/src/vector_math.h (private) with the flags
+# muscle_point_vector.c is compiled with (MSK_VECTOR_MATH_FLAGS).
+target_include_directories(test_vector_math PRIVATE ${CMAKE_SOURCE_DIR}/core/src)
+set_source_files_properties(test_vector_math.c PROPERTIES COMPILE_OPTIONS "${MSK_VECTOR_MATH_FLAGS}")

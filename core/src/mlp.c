@@ -11,49 +11,10 @@
 #include <string.h>
 
 #include "msk/mlp.h"
+#include "vector_math.h"
 
-/* exp(x) for 0 <= x <= 40 as 2^k e^r, |r| <= ln2/2, Taylor to degree 13
- * (relative error ~2e-16): branch-free so loops over units vectorise. k goes
- * through int32 (k <= 58): double <-> int32 conversions are vector
- * instructions from SSE2 on, double <-> int64 ones only with AVX-512DQ, so an
- * int64 k kept the loop scalar on AVX2. */
-static inline double exp_nonnegative(double x)
-{
-    const double log2e = 1.4426950408889634, ln2_hi = 6.93147180369123816490e-01,
-                 ln2_lo = 1.90821492927058770002e-10;
-    int32_t k = (int32_t)(x * log2e + 0.5);
-    double kf = (double)k;
-    double r = (x - kf * ln2_hi) - kf * ln2_lo;
-    /* Horner written out: a loop here would keep the caller from vectorising. */
-    double p = 1.0 / 6227020800.0;
-    p = p * r + 1.0 / 479001600.0;
-    p = p * r + 1.0 / 39916800.0;
-    p = p * r + 1.0 / 3628800.0;
-    p = p * r + 1.0 / 362880.0;
-    p = p * r + 1.0 / 40320.0;
-    p = p * r + 1.0 / 5040.0;
-    p = p * r + 1.0 / 720.0;
-    p = p * r + 1.0 / 120.0;
-    p = p * r + 1.0 / 24.0;
-    p = p * r + 1.0 / 6.0;
-    p = p * r + 0.5;
-    p = p * r + 1.0;
-    p = p * r + 1.0;
-    int64_t bits = ((int64_t)k + 1023) << 52;
-    double scale;
-    memcpy(&scale, &bits, sizeof scale);
-    return p * scale;
-}
-
-/* tanh to ~2e-15 absolute; beyond |x| = 20 it is 1 in double anyway. The
- * clamp 2 min(|x|, 20) is written as arithmetic: a comparison would stay a
- * branch (fmin needs finite-math) and keep the loops scalar. */
-static inline double tanh_vector(double x)
-{
-    double ax = fabs(x);
-    double e = exp_nonnegative(ax + 20.0 - fabs(ax - 20.0));
-    return copysign(1.0 - 2.0 / (e + 1.0), x);
-}
+/* The tanh of the units is vector_math.h's vm_tanh_network (branch-free, so
+ * the loops over units vectorise; mlp_group.c uses the same). */
 
 /* Vector width in doubles, from the target the file is compiled for: one
  * AVX-512 register (8), one AVX/AVX2 register (4), else one SSE2/NEON
@@ -358,7 +319,7 @@ static void activate(double *restrict h, double *restrict d, int len)
 {
 #pragma omp simd
     for (int j = 0; j < len; j++) {
-        double t = tanh_vector(h[j]);
+        double t = vm_tanh_network(h[j]);
         h[j] = t;
         d[j] = 1.0 - t * t;
     }

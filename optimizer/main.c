@@ -479,7 +479,7 @@ done:
 static int run_table1(const char *const *opt, msk_error *err)
 {
     table1_args a = {opt[OPT_MODEL], opt[OPT_WEIGHTS], shared_dir(), opt[OPT_OUT], 50, 2, 0,
-                     opt[OPT_ALSO_PUBLISHED] != NULL};
+                     opt[OPT_ALSO_PUBLISHED] != NULL, 0};
     double v;
     int st;
     if (opt[OPT_MESH] && (st = msk_cli_count("optimizer table1", "--mesh", opt[OPT_MESH], 1, 1000, &v))) return st;
@@ -489,6 +489,7 @@ static int run_table1(const char *const *opt, msk_error *err)
     if (opt[OPT_MAX_ITER] && (st = msk_cli_count("optimizer table1", "--max-iter", opt[OPT_MAX_ITER], 1, 1e7, &v)))
         return st;
     if (opt[OPT_MAX_ITER]) a.max_iter = (int)v;
+    a.report_only = opt[OPT_EVALUATE] != NULL;
     return table1_run(&a, err) ? MSK_EXIT_ERROR : 0;
 }
 
@@ -519,9 +520,9 @@ static const msk_cli_command commands[] = {
      BIT(OPT_TASK) | BIT(OPT_MODEL) | BIT(OPT_WEIGHTS) | BIT(OPT_OUT), run_predict},
     {"table1",
      "--model M.osim --weights weights/NAME/ [--mesh 50] [--jobs 2] [--max-iter K] [--also-published-factors] "
-     "--out reports/NAME/table1/",
+     "[--evaluate] --out reports/NAME/table1/",
      BIT(OPT_MODEL) | BIT(OPT_WEIGHTS) | BIT(OPT_MESH) | BIT(OPT_JOBS) | BIT(OPT_MAX_ITER) | BIT(OPT_ALSO_PUBLISHED) |
-         BIT(OPT_OUT),
+         BIT(OPT_EVALUATE) | BIT(OPT_OUT),
      BIT(OPT_MODEL) | BIT(OPT_WEIGHTS) | BIT(OPT_OUT), run_table1},
 };
 
@@ -547,6 +548,7 @@ int main(int argc, char **argv)
         "vetted networks; OUT gets summary.json, motion.mot, grf.mot, states.sto and iterate.bin (saved every "
         "10 iterations; --resume continues from it).\n"
         "table1: the paper's ten simulations in dependency order, two processes at a time, each resumable; "
-        "table1.tsv and table1.md beside the authors' values.\n"};
+        "table1.tsv, table1.md and table1.html (with figures) beside the authors' values (--evaluate: only "
+        "the tables of what is on disk, no solve).\n"};
     return msk_cli_main(&cli, argc, argv);
 }

@@ -16,19 +16,9 @@
 #include "msk/osim.h"
 #include "msk/scale.h"
 #include "predict_run.h"
-#include "table1.h"
+#include "table1_internal.h"
 
-typedef struct table1_case {
-    const char *name, *authors_case;
-    predict_task task;
-    int shape_free, volume_free;
-    int depends;                     /* case whose result it loads, or -1     */
-    const char *loads;               /* "scales.tsv" or "volumes.tsv"         */
-    /* the authors' results (spec 8) */
-    double v, tf, L, mass, h, bmi, kcal, wall_h;
-    int iterations;
-    const char *status;
-} table1_case;
+
 
 static const table1_case cases[] = {
     {"sim1", "11", PREDICT_SPRINT, 0, 0, -1, NULL, 8.129, 0.23808, 1.935, 75.20, 1.8053, 23.07, 3677, 2.53, 696, "ok"},
@@ -54,9 +44,18 @@ static const double published_sim5[4][3] = {{1.2, 0.9179272, 1.1758104}, {1.2, 0
                                             {0.8154901, 0.8, 0.8}};
 static const double published_sim6[4][3] = {{1.0697239, 0.8, 0.8000309}, {0.9733235, 1.0974369, 0.8},
                                             {0.8, 1.0911625, 0.8}, {0.8, 0.8001004, 0.8}};
-static const char *const group_bodies[4][10] = {
-    {"pelvis", "torso", "humerus_r", "humerus_l", "ulna_r", "ulna_l", "radius_r", "radius_l", "hand_r", "hand_l"},
-    {"femur_r", "femur_l"}, {"tibia_r", "tibia_l"}, {"talus_r", "talus_l", "calcn_r", "calcn_l", "toes_r", "toes_l"}};
+static const char *const group_bodies[TABLE1_NGROUP][11] = {
+    {"pelvis", "torso", "humerus_r", "humerus_l", "ulna_r", "ulna_l", "radius_r", "radius_l", "hand_r", "hand_l", NULL},
+    {"femur_r", "femur_l", NULL}, {"tibia_r", "tibia_l", NULL},
+    {"talus_r", "talus_l", "calcn_r", "calcn_l", "toes_r", "toes_l", NULL}};
+
+const table1_case *table1_cases(int *n)
+{
+    *n = NCASE;
+    return cases;
+}
+
+const char *const *table1_group_bodies(int g) { return group_bodies[g]; }
 
 static int write_published(const char *path, const double f[4][3], msk_error *err)
 {
@@ -65,19 +64,19 @@ static int write_published(const char *path, const double f[4][3], msk_error *er
     if (!a) return MSK_FAIL;
     fprintf(o, "body\tx\ty\tz\n");
     for (int g = 0; g < 4; g++)
-        for (int i = 0; i < 10 && group_bodies[g][i]; i++)
+        for (int i = 0; group_bodies[g][i]; i++)
             fprintf(o, "%s\t%.7f\t%.7f\t%.7f\n", group_bodies[g][i], f[g][0], f[g][1], f[g][2]);
     return msk_atomic_commit(a, err);
 }
 
 /* ---- a case's state on disk ----------------------------------------------- */
-static void case_dir(const table1_args *a, const char *name, char *buf, size_t size)
+void table1_case_dir(const table1_args *a, const char *name, int published, char *buf, size_t size)
 {
-    snprintf(buf, size, "%s/%s", a->out_dir, name);
+    snprintf(buf, size, "%s/%s%s", a->out_dir, name, published ? "_published" : "");
 }
 
 /* The summary's status, "" when there is none. */
-static void read_status(const char *dir, char *status, size_t size)
+void table1_summary_status(const char *dir, char *status, size_t size)
 {
     char path[4200];
     snprintf(path, sizeof path, "%s/summary.json", dir);
@@ -96,7 +95,7 @@ static void read_status(const char *dir, char *status, size_t size)
     free(text);
 }
 
-static double read_number(const char *dir, const char *key)
+double table1_summary_number(const char *dir, const char *key)
 {
     char path[4200], pat[128];
     snprintf(path, sizeof path, "%s/summary.json", dir);
@@ -119,8 +118,7 @@ static int finished(const char *status)
 static int run_case(const table1_args *a, const table1_case *c, const char *published, msk_error *err)
 {
     char dir[4200], dep[4200], load[4400];
-    case_dir(a, c->name, dir, sizeof dir);
-    if (published) snprintf(dir + strlen(dir), sizeof dir - strlen(dir), "_published");
+    table1_case_dir(a, c->name, published != NULL, dir, sizeof dir);
     msk_model *g = msk_osim_read(a->model_path, err);
     if (!g) return MSK_FAIL;
     double *factors = NULL, *c_m = NULL;
@@ -129,7 +127,7 @@ static int run_case(const table1_args *a, const table1_case *c, const char *publ
                           dir, a->max_iter, 1, 0};
     int status = MSK_OK;
     if (c->depends >= 0) {
-        case_dir(a, cases[c->depends].name, dep, sizeof dep);
+        table1_case_dir(a, cases[c->depends].name, 0, dep, sizeof dep);
         snprintf(load, sizeof load, "%s/%s", dep, c->loads);
         if (published) snprintf(load, sizeof load, "%s", published);
         if (!strcmp(c->loads, "scales.tsv")) {
@@ -152,8 +150,7 @@ static int run_case(const table1_args *a, const table1_case *c, const char *publ
 static pid_t start_case(const table1_args *a, const table1_case *c, const char *published)
 {
     char dir[4200], log[4300];
-    case_dir(a, c->name, dir, sizeof dir);
-    if (published) snprintf(dir + strlen(dir), sizeof dir - strlen(dir), "_published");
+    table1_case_dir(a, c->name, published != NULL, dir, sizeof dir);
     mkdir(dir, 0777);
     snprintf(log, sizeof log, "%s/log.txt", dir);
     fflush(NULL);
@@ -168,6 +165,8 @@ static pid_t start_case(const table1_args *a, const table1_case *c, const char *
 }
 
 /* ---- the table ---------------------------------------------------------------- */
+static double number(const char *dir, const char *key) { return table1_summary_number(dir, key); }
+
 static void write_tables(const table1_args *a, int published)
 {
     char path[4200];
@@ -188,13 +187,12 @@ static void write_tables(const table1_args *a, int published)
     for (int i = 0; i < NCASE + 2 * published; i++) {
         const table1_case *c = i < NCASE ? &cases[i] : &cases[i == NCASE ? 4 : 5];
         char dir[4200], status[64];
-        case_dir(a, c->name, dir, sizeof dir);
-        if (i >= NCASE) snprintf(dir + strlen(dir), sizeof dir - strlen(dir), "_published");
-        read_status(dir, status, sizeof status);
-        double v = read_number(dir, "speed"), tf = read_number(dir, "final_time"), L = read_number(dir, "step_length");
-        double mass = read_number(dir, "body_mass"), h = read_number(dir, "height"), bmi = read_number(dir, "bmi");
-        double kcal = read_number(dir, "marathon_kcal"), wall = read_number(dir, "wall_seconds") / 3600;
-        double it = read_number(dir, "iterations");
+        table1_case_dir(a, c->name, i >= NCASE, dir, sizeof dir);
+        table1_summary_status(dir, status, sizeof status);
+        double v = number(dir, "speed"), tf = number(dir, "final_time"), L = number(dir, "step_length");
+        double mass = number(dir, "body_mass"), h = number(dir, "height"), bmi = number(dir, "bmi");
+        double kcal = number(dir, "marathon_kcal"), wall = number(dir, "wall_seconds") / 3600;
+        double it = number(dir, "iterations");
         const char *task = c->task == PREDICT_SPRINT ? "sprint" : "marathon";
         char label[32];
         snprintf(label, sizeof label, "%s%s", c->name, i >= NCASE ? " (published factors)" : "");
@@ -209,6 +207,9 @@ static void write_tables(const table1_args *a, int published)
     }
     fclose(t);
     fclose(md);
+    msk_error err;
+    if (table1_write_html(a, published, &err))
+        fprintf(stderr, "optimizer table1: warning: table1.html: %s\n", err.message);
 }
 
 int table1_run(const table1_args *a, msk_error *err)
@@ -226,13 +227,12 @@ int table1_run(const table1_args *a, msk_error *err)
     for (int i = 0; i < n; i++) {
         char dir[4200], status[64];
         const table1_case *c = i < NCASE ? &cases[i] : &cases[i == NCASE ? 4 : 5];
-        case_dir(a, c->name, dir, sizeof dir);
-        if (i >= NCASE) snprintf(dir + strlen(dir), sizeof dir - strlen(dir), "_published");
-        read_status(dir, status, sizeof status);
+        table1_case_dir(a, c->name, i >= NCASE, dir, sizeof dir);
+        table1_summary_status(dir, status, sizeof status);
         if (finished(status)) state[i] = 2;
     }
     int running = 0, jobs = a->jobs > 0 ? a->jobs : 2;
-    for (;;) {
+    for (; !a->report_only;) {
         int waiting = 0;
         for (int i = 0; i < n; i++) {
             const table1_case *c = i < NCASE ? &cases[i] : &cases[i == NCASE ? 4 : 5];

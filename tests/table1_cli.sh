@@ -29,5 +29,18 @@ awk -F'\t' '$1 == "sim5 (published factors)" {
 awk -F'\t' '$1 == "sim6 (published factors)" {
     if ($10 < 54.20 || $10 > 54.22 || $11 < 1.7595 || $11 > 1.7605 || $12 < 17.49 || $12 > 17.51) exit 1; f = 1}
     END {exit !f}' "$tmp/t/table1.tsv" || fail "sim6 with the authors' factors: not 54.21 kg, 1.760 m, BMI 17.50"
+# table1.html and its figures; --evaluate rewrites them from what is on disk,
+# and a finished shape case shows its own factors (a distinctive pelvis x
+# written into sim3's scales.tsv) instead of "has not finished"
+for f in table1.html bodies_sprint_side.png bodies_marathon_front.png volume_factors.png gait_sprint_knee_angle_r.png; do
+    [[ -s $tmp/t/$f ]] || fail "no $f"
+done
+grep -q "sim3 has not finished" "$tmp/t/table1.html" || fail "table1.html: an unfinished sim3 is not said so"
+sed -i 's/"status": "[^"]*"/"status": "Solve_Succeeded"/' "$tmp/t/sim3/summary.json"
+awk -F'\t' 'BEGIN {OFS = "\t"} $1 == "pelvis" {$2 = "1.1234567"} {print}' "$tmp/t/sim3/scales.tsv" >"$tmp/s.tsv" &&
+    mv "$tmp/s.tsv" "$tmp/t/sim3/scales.tsv"
+expect 0 "" "$optimizer" table1 --model "$model" --weights "$weights" --mesh 2 --evaluate --out "$tmp/t"
+grep -q "<td>1.1235</td>" "$tmp/t/table1.html" || fail "table1.html: sim3's pelvis x factor 1.1235 not shown"
+grep -q "sim3 has not finished" "$tmp/t/table1.html" && fail "table1.html: a finished sim3 said unfinished"
 expect 2 "" "$optimizer" table1 --model "$model" --weights "$weights"
 summary

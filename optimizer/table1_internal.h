@@ -1,0 +1,45 @@
+/* table1_internal.h - the ten cases of `optimizer table1` and what the
+ * authors published about them (predictive-simulation.md sections 7-8),
+ * shared by the runner (table1.c) and the report (table1_report.c). */
+#ifndef OPTIMIZER_TABLE1_INTERNAL_H
+#define OPTIMIZER_TABLE1_INTERNAL_H
+
+#include "predict.h"
+#include "table1.h"
+
+typedef struct table1_case {
+    const char *name, *authors_case;
+    predict_task task;
+    int shape_free, volume_free;
+    int depends;                     /* case whose result it loads, or -1     */
+    const char *loads;               /* "scales.tsv" or "volumes.tsv"         */
+    /* the authors' results (spec 8) */
+    double v, tf, L, mass, h, bmi, kcal, wall_h;
+    int iterations;
+    const char *status;
+} table1_case;
+
+/* The ten cases in the paper's order (sim1..sim10); *n receives 10. */
+const table1_case *table1_cases(int *n);
+
+/* Factor groups of spec 6.6 (pelvis = torso = arms, femur, tibia, foot):
+ * the bodies of group g, NULL-terminated. */
+const char *const *table1_group_bodies(int g);
+#define TABLE1_NGROUP 4
+
+/* Directory of case `name` (with "_published" appended when published). */
+void table1_case_dir(const table1_args *a, const char *name, int published, char *buf, size_t size);
+
+/* A number of OUT/<case>/summary.json (NaN when absent) and its status
+ * ("" when none). */
+double table1_summary_number(const char *dir, const char *key);
+void table1_summary_status(const char *dir, char *status, size_t size);
+
+/* table1.html with its figures in OUT (table1_report.c): every case beside
+ * the authors', the optimal factors and volume factors beside theirs, the
+ * optimised bodies drawn, the volume factors as bars, the gait of each
+ * optimum against the generic one. Parts whose cases have not finished say
+ * so. */
+int table1_write_html(const table1_args *a, int published, msk_error *err);
+
+#endif

@@ -148,6 +148,37 @@ int cap_crossing(const msk_model *g, int c, int *out, int max)
     return n;
 }
 
+int cap_pose_geometry(const msk_model *g, const cap_networks *n, const cap_model *cm, const double *q, int c,
+                      const int *mus, int nmus, int use_net, double *l_mt, double *R, msk_error *err)
+{
+    msk_data *d = NULL;
+    if (!use_net) {
+        if (!(d = msk_data_create(cm->scaled))) return msk_error_set(err, "out of memory");
+        memcpy(d->q, q, sizeof *q * (size_t)g->ncoord);
+        msk_kinematics(cm->scaled, d);
+    }
+    int status = MSK_OK;
+    for (int j = 0; j < nmus; j++) {
+        int i = mus[j];
+        if (!use_net) {
+            l_mt[j] = msk_path_length(cm->scaled, d, i, 1, &c, &R[j]);
+            continue;
+        }
+        if (!n || !n->net[i]) {
+            status = msk_error_set(err, "muscle %s has no vetted network", MSK_NAME(g, g->muscles[i].name));
+            break;
+        }
+        double x[MSK_MLP_MAX_IN], r[MSK_MLP_MAX_IN];
+        if ((status = cap_network_inputs(n, i, cm->factors, q, x, cm->name, err))) break;
+        l_mt[j] = msk_mlp_geometry(n->net[i], x, r, NULL, NULL, NULL);
+        const msk_muscle *mu = &g->muscles[i];
+        for (int k = 0; k < mu->ncoord; k++)
+            if (g->muscle_coords[mu->coord_adr + k] == c) R[j] = r[k];
+    }
+    msk_data_destroy(d);
+    return status;
+}
+
 int cap_problem_setup(cap_problem *cp, const msk_model *g, const cap_networks *n, const cap_model *cm,
                       int c, double value, double sign, int use_net, msk_error *err)
 {
@@ -159,37 +190,8 @@ int cap_problem_setup(cap_problem *cp, const msk_model *g, const cap_networks *n
     double *q = calloc((size_t)g->ncoord, sizeof *q);
     if (!q) return msk_error_set(err, "out of memory");
     q[c] = value;
-    msk_data *d = NULL;
-    if (!use_net) {
-        d = msk_data_create(cm->scaled);
-        if (!d) {
-            free(q);
-            return msk_error_set(err, "out of memory");
-        }
-        memcpy(d->q, q, sizeof *q * (size_t)g->ncoord);
-        msk_kinematics(cm->scaled, d);
-    }
-    int status = MSK_OK;
-    for (int j = 0; j < cp->n; j++) {
-        int i = cp->muscle[j];
-        if (use_net) {
-            if (!n || !n->net[i]) {
-                status = msk_error_set(err, "muscle %s has no vetted network", MSK_NAME(g, g->muscles[i].name));
-                break;
-            }
-            double x[MSK_MLP_MAX_IN], R[MSK_MLP_MAX_IN];
-            if ((status = cap_network_inputs(n, i, cm->factors, q, x, cm->name, err))) break;
-            cp->l_mt[j] = msk_mlp_geometry(n->net[i], x, R, NULL, NULL, NULL);
-            const msk_muscle *mu = &g->muscles[i];
-            for (int k = 0; k < mu->ncoord; k++)
-                if (g->muscle_coords[mu->coord_adr + k] == c) cp->R[j] = R[k];
-            cp->p[j] = cm->p_net[i];
-        } else {
-            cp->l_mt[j] = msk_path_length(cm->scaled, d, i, 1, &c, &cp->R[j]);
-            cp->p[j] = cm->p_ref[i];
-        }
-    }
-    msk_data_destroy(d);
+    int status = cap_pose_geometry(g, n, cm, q, c, cp->muscle, cp->n, use_net, cp->l_mt, cp->R, err);
+    for (int j = 0; j < cp->n && !status; j++) cp->p[j] = (use_net ? cm->p_net : cm->p_ref)[cp->muscle[j]];
     free(q);
     return status;
 }

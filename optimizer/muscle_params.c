@@ -7,6 +7,7 @@
 
 #include "capacity.h"
 #include "msk/kinematics.h"
+#include "msk/muscle_scaling.h"
 #include "msk/path.h"
 #include "msk/scale.h"
 #include "msk/tsv.h"
@@ -36,13 +37,33 @@ static int lengths_at_zero(const msk_model *m, double *l, msk_error *err)
     return MSK_OK;
 }
 
-int cap_model_build(cap_model *cm, const msk_model *g, const cap_networks *n, const char *name,
-                    const double *factors, const double *c_m, const double *sigma, msk_error *err)
+/* Spec 3.2's parameters of every muscle for one lambda (core computes them:
+ * msk_muscle_point_scaled), in the explicit module's form the default
+ * protocol's NLP uses. */
+static void scaled_params(const msk_muscle_point_params *pp, double lambda, double k_mass, double c_m,
+                          msk_muscle_params *p, double *volume, double *mass)
 {
-    memset(cm, 0, sizeof *cm);
-    snprintf(cm->name, sizeof cm->name, "%s", name);
-    int nm = g->nmuscle;
-    size_t nf = (size_t)g->nbody * 3;
+    msk_muscle_scaled s;
+    msk_muscle_point_scaled(pp, lambda, k_mass, c_m, &s);
+    *p = (msk_muscle_params){s.f_iso, s.l_opt, s.l_ts, pp->alpha0, s.v_max, MSK_MUSCLE_KT};
+    *volume = s.volume;
+    *mass = s.mass;
+}
+
+/* lambda of muscle i from its network (core's msk_muscle_lambda) at factors
+ * f, q = 0; the generic inputs are checked against the domain too. */
+static int network_lambda(const cap_networks *n, int i, const double *f, const double *ones, const double *qz,
+                          const char *name, double *lambda, msk_error *err)
+{
+    double x[MSK_MLP_MAX_IN], x1[MSK_MLP_MAX_IN];
+    if (cap_network_inputs(n, i, f, qz, x, name, err) || cap_network_inputs(n, i, ones, qz, x1, "generic", err))
+        return MSK_FAIL;
+    *lambda = msk_muscle_lambda(n->net[i], x, NULL);
+    return MSK_OK;
+}
+
+static int alloc_model(cap_model *cm, int nm, size_t nf)
+{
     cm->factors = malloc(sizeof *cm->factors * nf);
     cm->c_m = malloc(sizeof *cm->c_m * (size_t)nm);
     cm->lambda_net = malloc(sizeof(double) * (size_t)nm);
@@ -51,11 +72,24 @@ int cap_model_build(cap_model *cm, const msk_model *g, const cap_networks *n, co
     cm->mass = malloc(sizeof(double) * (size_t)nm);
     cm->p_net = malloc(sizeof *cm->p_net * (size_t)nm);
     cm->p_ref = malloc(sizeof *cm->p_ref * (size_t)nm);
+    cm->point = malloc(sizeof *cm->point * (size_t)nm);
+    return cm->factors && cm->c_m && cm->lambda_net && cm->lambda_ref && cm->volume && cm->mass && cm->p_net &&
+                   cm->p_ref && cm->point
+               ? MSK_OK
+               : MSK_FAIL;
+}
+
+int cap_model_build(cap_model *cm, const msk_model *g, const cap_networks *n, const char *name,
+                    const double *factors, const double *c_m, const double *sigma, msk_error *err)
+{
+    memset(cm, 0, sizeof *cm);
+    snprintf(cm->name, sizeof cm->name, "%s", name);
+    int nm = g->nmuscle;
+    size_t nf = (size_t)g->nbody * 3;
     double *l0 = malloc(sizeof *l0 * (size_t)nm * 2), *ones = malloc(sizeof *ones * nf);
     double *qz = calloc((size_t)g->ncoord + 1, sizeof *qz);
     int status = MSK_OK;
-    if (!cm->factors || !cm->c_m || !cm->lambda_net || !cm->lambda_ref || !cm->volume || !cm->mass || !cm->p_net ||
-        !cm->p_ref || !l0 || !ones || !qz) {
+    if (alloc_model(cm, nm, nf) || !l0 || !ones || !qz) {
         status = msk_error_set(err, "out of memory");
         goto done;
     }
@@ -68,7 +102,7 @@ int cap_model_build(cap_model *cm, const msk_model *g, const cap_networks *n, co
         goto done;
     }
     cm->body_mass = msk_model_total_mass(cm->scaled);
-    cm->k_mass = cm->body_mass / msk_model_total_mass(g);
+    cm->k_mass = msk_muscle_k_mass(g, factors, NULL);
     cm->height = cap_height(cm->scaled);
     cm->bmi = cm->body_mass / (cm->height * cm->height);
     if (lengths_at_zero(g, l0, err) || lengths_at_zero(cm->scaled, l0 + nm, err)) {
@@ -76,23 +110,17 @@ int cap_model_build(cap_model *cm, const msk_model *g, const cap_networks *n, co
         goto done;
     }
     for (int i = 0; i < nm; i++) {
-        msk_muscle_params base;
-        msk_muscle_params_from_model(g, i, &base);
+        /* the slow-twitch ratio only enters the metabolic rate, which the capacity does not use */
+        msk_muscle_point_params_of(g, i, sigma[i], MSK_MUSCLE_DEFAULT_SLOW_TWITCH, &cm->point[i]);
         cm->lambda_ref[i] = l0[nm + i] / l0[i];
-        msk_muscle_scale_params(&base, cm->lambda_ref[i], cm->k_mass, cm->c_m[i], sigma[i], &cm->p_ref[i],
-                                &cm->volume[i], &cm->mass[i]);
-        if (n && n->net[i]) {
-            double x[MSK_MLP_MAX_IN], x1[MSK_MLP_MAX_IN];
-            if ((status = cap_network_inputs(n, i, factors, qz, x, name, err)) ||
-                (status = cap_network_inputs(n, i, ones, qz, x1, "generic", err)))
-                goto done;
-            cm->lambda_net[i] = msk_mlp_value(n->net[i], x) / msk_mlp_value(n->net[i], x1);
-            msk_muscle_scale_params(&base, cm->lambda_net[i], cm->k_mass, cm->c_m[i], sigma[i], &cm->p_net[i],
-                                    &cm->volume[i], &cm->mass[i]);
-        } else {
-            cm->lambda_net[i] = NAN;
-            cm->p_net[i] = cm->p_ref[i];
-        }
+        scaled_params(&cm->point[i], cm->lambda_ref[i], cm->k_mass, cm->c_m[i], &cm->p_ref[i], &cm->volume[i],
+                      &cm->mass[i]);
+        cm->lambda_net[i] = NAN;
+        cm->p_net[i] = cm->p_ref[i];
+        if (!n || !n->net[i]) continue;
+        if ((status = network_lambda(n, i, factors, ones, qz, name, &cm->lambda_net[i], err))) goto done;
+        scaled_params(&cm->point[i], cm->lambda_net[i], cm->k_mass, cm->c_m[i], &cm->p_net[i], &cm->volume[i],
+                      &cm->mass[i]);
     }
 done:
     free(l0);
@@ -112,6 +140,7 @@ void cap_model_free(cap_model *cm)
     free(cm->mass);
     free(cm->p_net);
     free(cm->p_ref);
+    free(cm->point);
     msk_model_destroy(cm->scaled);
     memset(cm, 0, sizeof *cm);
 }

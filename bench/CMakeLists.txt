@@ -31,8 +31,10 @@ endif()
 
 # bench_muscles: time per point of the predictive simulations' muscles (92
 # networks, muscle equations, metabolics, torques), values and Jacobian.
+# The baseline line times the scalar value path (core/src/muscle_set_internal.h).
 add_executable(bench_muscles bench_muscles.c)
 target_link_libraries(bench_muscles PRIVATE optimizer_core msk)
+target_include_directories(bench_muscles PRIVATE ${CMAKE_SOURCE_DIR}/core/src)
 
 # bench_predict: time per constraint Jacobian of the predictive problem.
 add_executable(bench_predict bench_predict.c)

@@ -4,7 +4,10 @@
  * muscle equations, metabolic rates and joint torques; values, and values +
  * the sparse Jacobian; one body for all points (lambda, k_mass reused) and
  * another body at every point. One thread, best of 5. Targets (issue 14):
- * <= 20 us value, <= 150 us with the Jacobian.
+ * <= 20 us value, <= 150 us with the Jacobian. The value path before it was
+ * vectorised across muscles (muscle_set_eval_scalar: one network and one
+ * muscle at a time, libm) is timed in the same run as the baseline, so that
+ * the speed-up shows on a loaded machine too.
  * Usage: bench_muscles [N] [WEIGHTS_DIR] (MSK_SHARED for the model). */
 #include <math.h>
 #include <stdio.h>
@@ -18,16 +21,22 @@
 #include "msk/muscle.h"
 #include "msk/muscles.h"
 #include "msk/osim.h"
+#include "muscle_set_internal.h"
 
 #define NSTATE 32
 
+/* Best of 5 rounds of n points, us per point; scalar: the baseline value path. */
 static double time_us(msk_muscle_set *set, msk_muscle_set_data *d, const double *x, int ninput, double *out,
-                      double *jac, int n)
+                      double *jac, int n, int scalar)
 {
     double best = INFINITY;
     for (int round = 0; round < 5; round++) {
         double t0 = bench_now();
-        for (int i = 0; i < n; i++) msk_muscle_set_eval(set, d, x + (size_t)(i % NSTATE) * ninput, out, jac);
+        for (int i = 0; i < n; i++) {
+            const double *xi = x + (size_t)(i % NSTATE) * ninput;
+            if (scalar) muscle_set_eval_scalar(set, d, xi, out);
+            else msk_muscle_set_eval(set, d, xi, out, jac);
+        }
         best = fmin(best, (bench_now() - t0) / n);
     }
     return 1e6 * best;
@@ -83,16 +92,20 @@ int main(int argc, char **argv)
             xs[L.volume + i] = 1.0;
         }
     }
-    double tv_other = time_us(set, d, x, L.ninput, out, NULL, n);
-    double tj_other = time_us(set, d, x, L.ninput, out, jac, n / 10 + 1);
+    double ts_other = time_us(set, d, x, L.ninput, out, NULL, n, 1);
+    double tv_other = time_us(set, d, x, L.ninput, out, NULL, n, 0);
+    double tj_other = time_us(set, d, x, L.ninput, out, jac, n / 10 + 1, 0);
     for (int s = 1; s < NSTATE; s++)
         memcpy(x + (size_t)s * L.ninput + L.scale, x + L.scale, sizeof(double) * 3 * (L.nbody - 1));
-    double tv_one = time_us(set, d, x, L.ninput, out, NULL, n);
-    double tj_one = time_us(set, d, x, L.ninput, out, jac, n / 10 + 1);
+    double ts_one = time_us(set, d, x, L.ninput, out, NULL, n, 1);
+    double tv_one = time_us(set, d, x, L.ninput, out, NULL, n, 0);
+    double tj_one = time_us(set, d, x, L.ninput, out, jac, n / 10 + 1, 0);
     printf("Hamner_modified, 92 muscles with vetted networks, sprint mtp spring; 1 thread, best of 5\n");
     printf("what\tus_per_point\ttarget\n");
     printf("value (%d outputs), one body for all points\t%.2f\t20\n", L.noutput, tv_one);
+    printf("  baseline: scalar value path (one network, one muscle at a time)\t%.2f\t-\n", ts_one);
     printf("value, another body at every point (lambda from the networks again)\t%.2f\t20\n", tv_other);
+    printf("  baseline: scalar value path\t%.2f\t-\n", ts_other);
     printf("value + Jacobian (%d entries), one body for all points\t%.2f\t150\n", L.nnz, tj_one);
     printf("value + Jacobian, another body at every point\t%.2f\t150\n", tj_other);
     return 0;

@@ -9,7 +9,12 @@
  *  - lambda and k_mass: k_mass of a uniform body s is s^3, lambda close to s
  *    (the networks' accuracy), their derivatives against differences;
  *  - the values of one muscle equal msk_muscle_point at the network's l_mt
- *    and v_mt = -R^T qdot; torques = sum R F_T + passive (mtp: no muscles). */
+ *    and v_mt = -R^T qdot; torques = sum R F_T + passive (mtp: no muscles);
+ *  - the value path (jac NULL: networks eight at a time, muscle equations
+ *    vectorised across muscles with vector_math.h) against the Jacobian
+ *    path's values and the scalar value path (muscle_set_eval_scalar), every
+ *    output, to 1e-13 of its scale; the grouped networks (mlp_group.h)
+ *    against msk_mlp_gradient bit for bit. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -17,6 +22,8 @@
 
 #include "capacity.h"
 #include "check.h"
+#include "mlp_group.h"
+#include "muscle_set_internal.h"
 #include "msk/muscle.h"
 #include "msk/muscles.h"
 #include "test_util.h"
@@ -164,7 +171,109 @@ static void scaling_check(fixture *f)
     }
     printf("d lambda / ds, d k_mass / ds against central differences: max |difference| %.2e\n", worst);
     CHECK(worst < 1e-8);
+    /* the grouped networks give msk_mlp_gradient's lambda = l(s, 0) / l(1, 0)
+       and dlambda/ds bit for bit */
+    int differ = 0;
+    msk_muscle_set_scaling(f->set, f->d, fac, lam, &k, dl, dk);
+    for (int i = 0; i < L->nmuscle; i++) {
+        const msk_mlp *n = f->nets.net[i];
+        double x1[MSK_MLP_MAX_IN], xs[MSK_MLP_MAX_IN], g[MSK_MLP_MAX_IN];
+        int ns = n->nin - n->ncoord;
+        for (int j = 0; j < n->nin; j++) {
+            x1[j] = j < ns ? 1.0 : 0.0;
+            xs[j] = j < ns ? fac[f->nets.source[i][j]] : 0.0;
+        }
+        double l0 = msk_mlp_value(n, x1), l = msk_mlp_gradient(n, xs, g);
+        differ += lam[i] != l / l0;
+        for (int j = 0; j < ns; j++) differ += dl[i * nf + f->nets.source[i][j] - 3] != g[j] / l0;
+    }
+    printf("lambda and d lambda / ds against msk_mlp_gradient one network at a time: %d differ\n", differ);
+    CHECK(differ == 0);
     free(fac); free(lam); free(dl); free(dk); free(lp); free(lm);
+}
+
+/* The committed networks eight at a time (lanes in muscle order) against
+ * msk_mlp_gradient one at a time, at random inputs: l and every gradient
+ * entry must be the same doubles. */
+static void group_check(fixture *f)
+{
+    const msk_muscle_set_layout *L = &f->L;
+    test_rng r = {77};
+    int differ = 0, compared = 0;
+    for (int g0 = 0; g0 < L->nmuscle; g0 += MLP_GROUP_LANES) {
+        int count = L->nmuscle - g0 < MLP_GROUP_LANES ? L->nmuscle - g0 : MLP_GROUP_LANES;
+        mlp_group g;
+        CHECK(mlp_group_init(&g, (const msk_mlp *const *)f->nets.net + g0, count) == MSK_OK);
+        double *x = calloc((size_t)g.nin * MLP_GROUP_LANES, sizeof *x), *grad = calloc((size_t)g.nin * MLP_GROUP_LANES, sizeof *grad);
+        double *work = calloc(mlp_group_work_size(&g), sizeof *work), l[MLP_GROUP_LANES];
+        for (int rep = 0; rep < 5; rep++) {
+            for (int lane = 0; lane < count; lane++) {
+                const msk_mlp *n = f->nets.net[g0 + lane];
+                for (int k = 0; k < n->nin; k++)
+                    x[k * MLP_GROUP_LANES + lane] = k < n->nin - n->ncoord ? test_uniform(&r, 0.85, 1.15) : test_uniform(&r, -1, 1);
+            }
+            mlp_group_gradient(&g, x, 0, work, l, grad);
+            for (int lane = 0; lane < count; lane++) {
+                const msk_mlp *n = f->nets.net[g0 + lane];
+                double xs[MSK_MLP_MAX_IN], gs[MSK_MLP_MAX_IN];
+                for (int k = 0; k < n->nin; k++) xs[k] = x[k * MLP_GROUP_LANES + lane];
+                double ls = msk_mlp_gradient(n, xs, gs);
+                differ += ls != l[lane];
+                for (int k = 0; k < n->nin; k++) differ += gs[k] != grad[k * MLP_GROUP_LANES + lane];
+                compared += 1 + n->nin;
+            }
+        }
+        free(x); free(grad); free(work);
+        mlp_group_free(&g);
+    }
+    printf("networks eight at a time against one at a time: %d of %d values and gradient entries differ\n", differ,
+           compared);
+    CHECK(differ == 0);
+}
+
+/* |a - b| relative to the output's scale: its largest |value| over the
+ * states (a residual or torque near 0 is the difference of terms of that
+ * size). */
+static void value_paths_check(fixture *f)
+{
+    const msk_muscle_set_layout *L = &f->L;
+    enum { NSTATES = 24 };
+    size_t no = (size_t)L->noutput, ni = (size_t)L->ninput;
+    double *x = malloc(ni * NSTATES * sizeof *x), *scale = calloc(no, sizeof *scale);
+    double *vec = malloc(no * NSTATES * sizeof *vec), *sca = malloc(no * NSTATES * sizeof *sca);
+    double *tan = malloc(no * NSTATES * sizeof *tan), *jac = malloc((size_t)L->nnz * sizeof *jac);
+    test_rng r = {4242};
+    for (int n = 0; n < NSTATES; n++) {
+        double *xn = x + ni * n;
+        random_state(f, &r, xn);
+        if (n % 2) memcpy(xn + L->scale, x + L->scale, sizeof *x * 3 * (L->nbody - 1)); /* cached scaling too */
+        msk_muscle_set_eval(f->set, f->d, xn, vec + no * n, NULL);
+        muscle_set_eval_scalar(f->set, f->d, xn, sca + no * n);
+        msk_muscle_set_eval(f->set, f->d, xn, tan + no * n, jac);
+        for (size_t o = 0; o < no; o++) scale[o] = fmax(scale[o], fabs(sca[no * n + o]));
+    }
+    double worst_tan = 0, worst_sca = 0;
+    int wo = 0, shown = 0;
+    for (int n = 0; n < NSTATES; n++)
+        for (size_t o = 0; o < no; o++) {
+            double s = fmax(scale[o], 1e-300);
+            double et = fabs(vec[no * n + o] - tan[no * n + o]) / s, es = fabs(vec[no * n + o] - sca[no * n + o]) / s;
+            if (!(et <= worst_tan)) { worst_tan = et; wo = (int)o; }
+            if (!(es <= worst_sca)) worst_sca = es;
+            if ((!(et <= 1e-13) || !(es <= 1e-13)) && shown++ < 5) {
+                char name[128];
+                msk_muscle_set_output_name(f->set, (int)o, name, sizeof name);
+                fprintf(stderr, "state %d %s: vector %.17g scalar %.17g tangent %.17g\n", n, name, vec[no * n + o],
+                        sca[no * n + o], tan[no * n + o]);
+            }
+        }
+    char on[128];
+    msk_muscle_set_output_name(f->set, wo, on, sizeof on);
+    printf("value path against the Jacobian path's values, %d states: worst %.2e of the output's scale (%s); against "
+           "the scalar value path %.2e\n", NSTATES, worst_tan, on, worst_sca);
+    CHECK(worst_tan <= 1e-13);
+    CHECK(worst_sca <= 1e-13);
+    free(x); free(scale); free(vec); free(sca); free(tan); free(jac);
 }
 
 int main(void)
@@ -174,6 +283,8 @@ int main(void)
     fixture f;
     setup(&f, model);
     scaling_check(&f);
+    group_check(&f);
+    value_paths_check(&f);
     jacobian_check(&f);
     msk_muscle_set_data_destroy(f.d);
     msk_muscle_set_destroy(f.set);

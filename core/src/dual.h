@@ -13,6 +13,24 @@
 #error "define DN (tangent directions) before including dual.h"
 #endif
 
+/* The elementary functions of the values: libm's, unless the including
+ * unit defines DN_VECTOR_MATH (then vector_math.h's branch-free ones, so that
+ * a loop over many points of one instantiation vectorises). */
+#ifdef DN_VECTOR_MATH
+#include "vector_math.h"
+#define DN_EXP vm_exp
+#define DN_LOG vm_log
+#define DN_SIN vm_sin
+#define DN_COS vm_cos
+#define DN_TANH vm_tanh
+#else
+#define DN_EXP exp
+#define DN_LOG log
+#define DN_SIN sin
+#define DN_COS cos
+#define DN_TANH tanh
+#endif
+
 #if DN > 0
 typedef struct dn { double v; double t[DN]; } dn;
 #define TAN(stmt) for (int j = 0; j < DN; j++) { stmt; }
@@ -76,16 +94,16 @@ static inline void dn_apply(dn *o, const dn *a, double f, double df)
 }
 
 static inline void dn_sqrt(dn *o, const dn *a) { double r = sqrt(a->v); dn_apply(o, a, r, 0.5 / r); }
-static inline void dn_tanh(dn *o, const dn *a) { double t = tanh(a->v); dn_apply(o, a, t, 1.0 - t * t); }
-static inline void dn_exp(dn *o, const dn *a) { double e = exp(a->v); dn_apply(o, a, e, e); }
-static inline void dn_log(dn *o, const dn *a) { dn_apply(o, a, log(a->v), 1.0 / a->v); }
-static inline void dn_sin(dn *o, const dn *a) { dn_apply(o, a, sin(a->v), cos(a->v)); }
-static inline void dn_cos(dn *o, const dn *a) { dn_apply(o, a, cos(a->v), -sin(a->v)); }
+static inline void dn_tanh(dn *o, const dn *a) { double t = DN_TANH(a->v); dn_apply(o, a, t, 1.0 - t * t); }
+static inline void dn_exp(dn *o, const dn *a) { double e = DN_EXP(a->v); dn_apply(o, a, e, e); }
+static inline void dn_log(dn *o, const dn *a) { dn_apply(o, a, DN_LOG(a->v), 1.0 / a->v); }
+static inline void dn_sin(dn *o, const dn *a) { dn_apply(o, a, DN_SIN(a->v), DN_COS(a->v)); }
+static inline void dn_cos(dn *o, const dn *a) { dn_apply(o, a, DN_COS(a->v), -DN_SIN(a->v)); }
 /* asinh(x) = ln(x + sqrt(x^2 + 1)), as the authors write the force-velocity curve */
 static inline void dn_asinh(dn *o, const dn *a)
 {
     double r = sqrt(a->v * a->v + 1.0);
-    dn_apply(o, a, log(a->v + r), 1.0 / r);
+    dn_apply(o, a, DN_LOG(a->v + r), 1.0 / r);
 }
 static inline void dn_fabs(dn *o, const dn *a) { if (a->v < 0.0) dn_neg(o, a); else dn_copy(o, a); }
 

@@ -2,9 +2,12 @@
  * collocation point, written once (private; predictive-simulation.md 3.2-3.3
  * and 4, the authors' muscleModels.py and metabolicEnergyModels.py).
  *
- * Included by muscle_point_value.c (DN = 0) and muscle_point_tangent.c
+ * Included by muscle_point_value.c (DN = 0), muscle_point_tangent.c
  * (DN = MSK_MUSCLE_POINT_NIN: the derivatives along the eight local inputs
- * a, fT, dfT/dt, c_m, l_mt, v_mt, lambda, k_mass at once). */
+ * a, fT, dfT/dt, c_m, l_mt, v_mt, lambda, k_mass at once) and
+ * muscle_point_vector.c (DN = 0 with dual.h's DN_VECTOR_MATH: many muscles'
+ * values in one vectorised loop). Straight-line code (no data-dependent
+ * branches, no calls but dual.h's), so that loop vectorises. */
 #include <math.h>
 
 #include "dual.h"
@@ -98,7 +101,7 @@ static void muscle_dynamics(const msk_muscle_point_params *p, const dn in[MSK_MU
     dn_scale(&u, &u, 1.0 / 35.0);
     dn_add_const(&t->ltn, &u, 0.995);
     dn_mul(&t->lt, &t->l_ts, &t->ltn);
-    dn_scale(&w, &t->l_opt, sin(p->alpha0));
+    dn_scale(&w, &t->l_opt, DN_SIN(p->alpha0));
     dn_sub(&u, lmt, &t->lt);
     dn lm2;
     dn_mul(&lm2, &u, &u);

@@ -1,14 +1,20 @@
 /* muscles.c - all muscles of a model at one collocation point: network
  * geometry, scaling, the muscle equations of muscle_point.h, joint torques,
- * and the Jacobian by the chain rule through those pieces (muscles.h). */
+ * and the Jacobian by the chain rule through those pieces (muscles.h).
+ * Values alone (jac NULL) go across the muscles: the networks eight at a
+ * time (mlp_group.h, the same bits as one at a time), the muscle equations
+ * in one vectorised loop (muscle_point_vector.c, a few ulp from libm's);
+ * with the Jacobian one muscle at a time (muscle_point_tangent.c). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "mlp_group.h"
 #include "msk/muscle.h"
 #include "msk/muscles.h"
 #include "muscle_point_internal.h"
+#include "muscle_set_internal.h"
 
 void msk_muscle_point(const msk_muscle_point_params *p, const double *in, double *out, double *jac,
                       msk_muscle_point_terms *terms)
@@ -38,10 +44,25 @@ typedef struct set_muscle {
     msk_muscle_point_params p;
 } set_muscle;
 
+/* Eight muscles whose networks the value path evaluates at once (lanes). */
+typedef struct net_group {
+    mlp_group net;
+    int k0;                       /* first input with a gradient: the lanes'
+                                     fewest factors (coordinates come last) */
+    int muscle[MLP_GROUP_LANES];  /* of each lane (count of them)            */
+    int *src;                     /* nin x 8: each network input's index in
+                                     the inputs x, ninput for padding (a 0) */
+} net_group;
+
 struct msk_muscle_set {
     const msk_model *m;
     msk_muscle_set_layout L;
     set_muscle *mus;
+    int ngroup;                   /* networks 8 at a time (values, scaling)  */
+    net_group *groups;
+    double *par;                  /* MUSCLE_NPAR x nmuscle: parameter columns */
+    int group_nin;                /* largest network inputs of a group       */
+    size_t group_work;            /* largest mlp_group_work_size             */
     msk_passive_limit *limits;
     msk_passive_spring mtp;
     unsigned char *is_mtp;        /* ncoord                                  */
@@ -57,6 +78,13 @@ struct msk_muscle_set_data {
     double k_mass, *dk;           /* 3 (nbody - 1)                           */
     double *buf;                  /* noutput x ninput, zero between calls    */
     double *all_factors;          /* nbody x 3: ground's 1 and the inputs'   */
+    /* the value path */
+    double *x_ext;                /* ninput + 1: the inputs and a 0          */
+    double *scale_ext;            /* ninput + 1: the factors, else 0         */
+    double *gx, *gl, *ggrad;      /* a group's inputs, l, gradient (x 8)     */
+    double *gwork;                /* mlp_group_gradient's workspace          */
+    double *R;                    /* nmuscle x MSK_MLP_MAX_IN moment arms    */
+    double *point_in, *point_out; /* NIN x nmuscle, NOUT x nmuscle columns   */
 };
 
 static int factor_column(const msk_muscle_set_layout *L, int source) { return L->scale + source - 3; }
@@ -198,6 +226,66 @@ static int build_pattern(msk_muscle_set *s)
     return MSK_OK;
 }
 
+/* Groups of eight by network shape (hidden sizes, then inputs, factors),
+ * so that little padding is evaluated; the muscle index last keeps the
+ * order total. */
+enum { SHAPE_KEYS = 5 };
+static int by_shape(const void *a, const void *b)
+{
+    const int *x = a, *y = b;
+    for (int k = 0; k < SHAPE_KEYS; k++)
+        if (x[k] != y[k]) return x[k] < y[k] ? -1 : 1;
+    return 0;
+}
+
+static int build_groups(msk_muscle_set *s)
+{
+    const msk_muscle_set_layout *L = &s->L;
+    int nm = L->nmuscle;
+    int *keys = malloc(sizeof(int) * SHAPE_KEYS * ((size_t)nm + 1)), *order = malloc(sizeof(int) * ((size_t)nm + 1));
+    s->ngroup = (nm + MLP_GROUP_LANES - 1) / MLP_GROUP_LANES;
+    s->groups = calloc((size_t)s->ngroup + 1, sizeof *s->groups);
+    s->par = malloc(sizeof(double) * MUSCLE_NPAR * ((size_t)nm + 1));
+    if (!keys || !order || !s->groups || !s->par) { free(keys); free(order); return MSK_FAIL; }
+    for (int i = 0; i < nm; i++) {
+        const set_muscle *mu = &s->mus[i];
+        int *k = keys + SHAPE_KEYS * i;
+        k[0] = mu->net->nh1, k[1] = mu->net->nh2, k[2] = mu->nin, k[3] = mu->nfactor, k[4] = i;
+    }
+    qsort(keys, (size_t)nm, sizeof(int) * SHAPE_KEYS, by_shape);
+    for (int i = 0; i < nm; i++) order[i] = keys[SHAPE_KEYS * i + SHAPE_KEYS - 1];
+    free(keys);
+    for (int g = 0; g < s->ngroup; g++) {
+        net_group *ng = &s->groups[g];
+        int count = nm - g * MLP_GROUP_LANES < MLP_GROUP_LANES ? nm - g * MLP_GROUP_LANES : MLP_GROUP_LANES;
+        const msk_mlp *nets[MLP_GROUP_LANES];
+        ng->k0 = MSK_MLP_MAX_IN;
+        for (int l = 0; l < count; l++) {
+            ng->muscle[l] = order[g * MLP_GROUP_LANES + l];
+            nets[l] = s->mus[ng->muscle[l]].net;
+            if (s->mus[ng->muscle[l]].nfactor < ng->k0) ng->k0 = s->mus[ng->muscle[l]].nfactor;
+        }
+        if (mlp_group_init(&ng->net, nets, count)) { free(order); return MSK_FAIL; }
+        int nin = ng->net.nin;
+        ng->src = malloc(sizeof(int) * (size_t)nin * MLP_GROUP_LANES);
+        if (!ng->src) { free(order); return MSK_FAIL; }
+        for (int k = 0; k < nin; k++)
+            for (int l = 0; l < MLP_GROUP_LANES; l++) {
+                const set_muscle *mu = l < count ? &s->mus[ng->muscle[l]] : NULL;
+                ng->src[k * MLP_GROUP_LANES + l] = mu && k < mu->nin ? mu->col[k] : L->ninput;
+            }
+        if (nin > s->group_nin) s->group_nin = nin;
+        if (mlp_group_work_size(&ng->net) > s->group_work) s->group_work = mlp_group_work_size(&ng->net);
+    }
+    free(order);
+    for (int i = 0; i < nm; i++) {
+        const msk_muscle_point_params *p = &s->mus[i].p;
+        const double field[MUSCLE_NPAR] = {p->f_iso, p->l_opt, p->l_ts, p->alpha0, p->sigma, p->slow_twitch, p->volume};
+        for (int f = 0; f < MUSCLE_NPAR; f++) s->par[(size_t)f * nm + i] = field[f];
+    }
+    return MSK_OK;
+}
+
 msk_muscle_set *msk_muscle_set_create(const msk_muscle_set_config *c, msk_error *err)
 {
     const msk_model *m = c->model;
@@ -222,7 +310,7 @@ msk_muscle_set *msk_muscle_set_create(const msk_muscle_set_config *c, msk_error 
             msk_muscle_set_destroy(s);
             return NULL;
         }
-    if (build_pattern(s)) {
+    if (build_pattern(s) || build_groups(s)) {
         msk_muscle_set_destroy(s);
         msk_error_set(err, "out of memory");
         return NULL;
@@ -233,6 +321,12 @@ msk_muscle_set *msk_muscle_set_create(const msk_muscle_set_config *c, msk_error 
 void msk_muscle_set_destroy(msk_muscle_set *s)
 {
     if (!s) return;
+    for (int g = 0; s->groups && g < s->ngroup; g++) {
+        mlp_group_free(&s->groups[g].net);
+        free(s->groups[g].src);
+    }
+    free(s->groups);
+    free(s->par);
     free(s->mus);
     free(s->limits);
     free(s->is_mtp);
@@ -292,7 +386,19 @@ msk_muscle_set_data *msk_muscle_set_data_create(const msk_muscle_set *s)
     d->dk = calloc(3 * (size_t)L->nbody, sizeof *d->dk);
     d->buf = calloc((size_t)L->noutput * (size_t)L->ninput, sizeof *d->buf);
     d->all_factors = calloc(3 * (size_t)L->nbody, sizeof *d->all_factors);
-    if (!d->factors || !d->lambda || !d->dlambda || !d->dk || !d->buf || !d->all_factors) {
+    size_t nm = (size_t)L->nmuscle, lanes = MLP_GROUP_LANES;
+    d->x_ext = calloc((size_t)L->ninput + 1, sizeof *d->x_ext);
+    d->scale_ext = calloc((size_t)L->ninput + 1, sizeof *d->scale_ext);
+    d->gx = calloc((size_t)s->group_nin * lanes + 1, sizeof *d->gx);
+    d->gl = calloc(lanes, sizeof *d->gl);
+    d->ggrad = calloc((size_t)s->group_nin * lanes + 1, sizeof *d->ggrad);
+    d->gwork = calloc(s->group_work + 1, sizeof *d->gwork);
+    d->R = calloc(nm * MSK_MLP_MAX_IN + 1, sizeof *d->R);
+    d->point_in = calloc(nm * MSK_MUSCLE_POINT_NIN + 1, sizeof *d->point_in);
+    d->point_out = calloc(nm * MSK_MUSCLE_POINT_NOUT + 1, sizeof *d->point_out);
+    if (!d->factors || !d->lambda || !d->dlambda || !d->dk || !d->buf || !d->all_factors || !d->x_ext ||
+        !d->scale_ext || !d->gx ||
+        !d->gl || !d->ggrad || !d->gwork || !d->R || !d->point_in || !d->point_out) {
         msk_muscle_set_data_destroy(d);
         return NULL;
     }
@@ -308,16 +414,48 @@ void msk_muscle_set_data_destroy(msk_muscle_set_data *d)
     free(d->dk);
     free(d->buf);
     free(d->all_factors);
+    free(d->x_ext);
+    free(d->scale_ext);
+    free(d->gx);
+    free(d->gl);
+    free(d->ggrad);
+    free(d->gwork);
+    free(d->R);
+    free(d->point_in);
+    free(d->point_out);
     free(d);
 }
 
 /* ---- scaling: lambda and k_mass, cached for the same factors ------------------ */
-static void update_scaling(const msk_muscle_set *s, msk_muscle_set_data *d, const double *factors)
+/* What the cache holds (scaling_valid): nothing, lambda and k_mass with dk,
+ * or dlambda too (only the Jacobian needs it). */
+enum { SCALING_NONE, SCALING_VALUES, SCALING_DERIVATIVES };
+
+/* lambda = l(s, 0) / l(1, 0), with derivatives dlambda/ds too, from the
+ * networks eight at a time (bit for bit msk_mlp_gradient's): the inputs as
+ * in the value path, with every coordinate 0. */
+static void group_lambda(const msk_muscle_set *s, msk_muscle_set_data *d, const double *factors, int derivatives)
 {
-    const msk_model *m = s->m;
-    size_t nf = 3 * (size_t)m->nbody;
-    if (d->scaling_valid && !memcmp(d->factors, factors, nf * sizeof *factors)) return;
-    for (int i = 0; i < m->nmuscle; i++) {
+    memcpy(d->scale_ext + s->L.scale, factors + 3, sizeof *factors * 3 * (size_t)(s->L.nbody - 1));
+    for (int g = 0; g < s->ngroup; g++) {
+        const net_group *ng = &s->groups[g];
+        for (int e = 0; e < ng->net.nin * MLP_GROUP_LANES; e++) d->gx[e] = d->scale_ext[ng->src[e]];
+        if (derivatives) mlp_group_gradient(&ng->net, d->gx, 0, d->gwork, d->gl, d->ggrad);
+        else mlp_group_value(&ng->net, d->gx, d->gwork, d->gl);
+        for (int l = 0; l < ng->net.count; l++) {
+            int i = ng->muscle[l];
+            const set_muscle *mu = &s->mus[i];
+            d->lambda[i] = d->gl[l] / mu->l0;
+            for (int k = 0; derivatives && k < mu->nfactor; k++)
+                d->dlambda[i * MSK_MLP_MAX_IN + k] = d->ggrad[k * MLP_GROUP_LANES + l] / mu->l0;
+        }
+    }
+}
+
+/* The same one network at a time (the scalar value path's, the baseline). */
+static void scalar_lambda(const msk_muscle_set *s, msk_muscle_set_data *d, const double *factors)
+{
+    for (int i = 0; i < s->L.nmuscle; i++) {
         const set_muscle *mu = &s->mus[i];
         double x[MSK_MLP_MAX_IN], g[MSK_MLP_MAX_IN];
         for (int k = 0; k < mu->nin; k++) x[k] = k < mu->nfactor ? factors[3 + mu->col[k] - s->L.scale] : 0.0;
@@ -325,6 +463,19 @@ static void update_scaling(const msk_muscle_set *s, msk_muscle_set_data *d, cons
         d->lambda[i] = l / mu->l0;
         for (int k = 0; k < mu->nfactor; k++) d->dlambda[i * MSK_MLP_MAX_IN + k] = g[k] / mu->l0;
     }
+}
+
+/* Brings the cache to at least `need` for these factors; scalar: one
+ * network at a time, with derivatives. */
+static void update_scaling(const msk_muscle_set *s, msk_muscle_set_data *d, const double *factors, int need,
+                           int scalar)
+{
+    const msk_model *m = s->m;
+    size_t nf = 3 * (size_t)m->nbody;
+    int same = d->scaling_valid != SCALING_NONE && !memcmp(d->factors, factors, nf * sizeof *factors);
+    if (same && d->scaling_valid >= need) return;
+    if (scalar) scalar_lambda(s, d, factors);
+    else group_lambda(s, d, factors, need == SCALING_DERIVATIVES);
     double sum = 0.0;
     for (int b = 1; b < m->nbody; b++) {
         const double *f = factors + 3 * b;
@@ -336,7 +487,7 @@ static void update_scaling(const msk_muscle_set *s, msk_muscle_set_data *d, cons
     }
     d->k_mass = sum;
     memcpy(d->factors, factors, nf * sizeof *factors);
-    d->scaling_valid = 1;
+    d->scaling_valid = scalar ? SCALING_DERIVATIVES : need;
 }
 
 void msk_muscle_set_scaling(const msk_muscle_set *s, msk_muscle_set_data *d, const double *factors,
@@ -344,7 +495,7 @@ void msk_muscle_set_scaling(const msk_muscle_set *s, msk_muscle_set_data *d, con
 {
     const msk_muscle_set_layout *L = &s->L;
     int nf = 3 * (L->nbody - 1);
-    update_scaling(s, d, factors);
+    update_scaling(s, d, factors, dlambda ? SCALING_DERIVATIVES : SCALING_VALUES, 0);
     if (lambda) memcpy(lambda, d->lambda, sizeof *lambda * (size_t)L->nmuscle);
     if (k_mass) *k_mass = d->k_mass;
     if (dk) memcpy(dk, d->dk, sizeof *dk * (size_t)nf);
@@ -519,16 +670,90 @@ static void gather(const msk_muscle_set *s, msk_muscle_set_data *d, double *jac)
     }
 }
 
-void msk_muscle_set_eval(const msk_muscle_set *s, msk_muscle_set_data *d, const double *x, double *out,
-                         double *jac)
+/* ---- the value path: vectorised across muscles ------------------------------ */
+
+/* l_mt, v_mt (into the point inputs' columns) and R of every muscle, eight
+ * networks at a time: the same bits as network_geometry (mlp_group.h). */
+static void group_geometry(const msk_muscle_set *s, msk_muscle_set_data *d, const double *x)
+{
+    const msk_muscle_set_layout *L = &s->L;
+    int nm = L->nmuscle;
+    double *lmt = d->point_in + (size_t)MSK_MP_LENGTH * nm, *vmt = d->point_in + (size_t)MSK_MP_VELOCITY * nm;
+    const double *qdot = x + L->qdot;
+    memcpy(d->x_ext, x, sizeof *x * (size_t)L->ninput);
+    d->x_ext[L->ninput] = 0.0;
+    for (int g = 0; g < s->ngroup; g++) {
+        const net_group *ng = &s->groups[g];
+        for (int e = 0; e < ng->net.nin * MLP_GROUP_LANES; e++) d->gx[e] = d->x_ext[ng->src[e]];
+        mlp_group_gradient(&ng->net, d->gx, ng->k0, d->gwork, d->gl, d->ggrad);
+        for (int l = 0; l < ng->net.count; l++) {
+            int i = ng->muscle[l];
+            const set_muscle *mu = &s->mus[i];
+            double *R = d->R + (size_t)i * MSK_MLP_MAX_IN, v = 0.0;
+            for (int j = 0; j < mu->ncm; j++) {
+                R[j] = -d->ggrad[(mu->nfactor + j - ng->k0) * MLP_GROUP_LANES + l];
+                v -= R[j] * qdot[mu->coord[j]];
+            }
+            lmt[i] = d->gl[l];
+            vmt[i] = v;
+        }
+    }
+}
+
+/* All outputs without the Jacobian: the networks by groups, the muscle
+ * equations in one vectorised loop over the muscles (muscle_point_vector.c),
+ * then the sums in muscle order as the scalar path makes them. */
+static void eval_values(const msk_muscle_set *s, msk_muscle_set_data *d, const double *x, double *out)
+{
+    const msk_muscle_set_layout *L = &s->L;
+    int nm = L->nmuscle;
+    group_geometry(s, d, x);
+    /* a, fT, dfT/dt, c_m are consecutive input blocks in both layouts */
+    memcpy(d->point_in, x + L->activation, sizeof *x * 4 * (size_t)nm);
+    memcpy(d->point_in + (size_t)MSK_MP_LAMBDA * nm, d->lambda, sizeof *x * (size_t)nm);
+    for (int i = 0; i < nm; i++) d->point_in[(size_t)MSK_MP_KMASS * nm + i] = d->k_mass;
+    muscle_point_values(nm, s->par, d->point_in, d->point_out);
+    for (int i = 0; i < nm; i++) {
+        const set_muscle *mu = &s->mus[i];
+        for (int k = 0; k < MSK_MUSCLE_POINT_NOUT; k++)
+            out[L->muscle + i * MSK_MUSCLE_POINT_NOUT + k] = d->point_out[(size_t)k * nm + i];
+        out[L->metabolic_rate] += d->point_out[(size_t)MSK_MP_METABOLIC_RATE * nm + i];
+        double force = d->point_out[(size_t)MSK_MP_FORCE * nm + i];
+        const double *R = d->R + (size_t)i * MSK_MLP_MAX_IN;
+        for (int j = 0; j < mu->ncm; j++) out[L->muscle_torque + mu->coord[j]] += R[j] * force;
+    }
+    joint_torques(s, d, x, out, 0);
+}
+
+static void begin_eval(const msk_muscle_set *s, msk_muscle_set_data *d, const double *x, double *out, int need,
+                       int scalar)
 {
     const msk_muscle_set_layout *L = &s->L;
     double *f = d->all_factors;
     f[0] = f[1] = f[2] = 1.0;
     memcpy(f + 3, x + L->scale, sizeof(double) * 3 * (size_t)(L->nbody - 1));
-    update_scaling(s, d, f);
+    update_scaling(s, d, f, need, scalar);
     for (int r = L->muscle_torque; r < L->noutput; r++) out[r] = 0.0;
-    for (int i = 0; i < L->nmuscle; i++) one_muscle(s, d, i, x, out, jac != NULL);
-    joint_torques(s, d, x, out, jac != NULL);
-    if (jac) gather(s, d, jac);
+}
+
+void msk_muscle_set_eval(const msk_muscle_set *s, msk_muscle_set_data *d, const double *x, double *out,
+                         double *jac)
+{
+    const msk_muscle_set_layout *L = &s->L;
+    begin_eval(s, d, x, out, jac ? SCALING_DERIVATIVES : SCALING_VALUES, 0);
+    if (!jac) {
+        eval_values(s, d, x, out);
+        return;
+    }
+    for (int i = 0; i < L->nmuscle; i++) one_muscle(s, d, i, x, out, 1);
+    joint_torques(s, d, x, out, 1);
+    gather(s, d, jac);
+}
+
+void muscle_set_eval_scalar(const msk_muscle_set *s, msk_muscle_set_data *d, const double *x, double *out)
+{
+    const msk_muscle_set_layout *L = &s->L;
+    begin_eval(s, d, x, out, SCALING_DERIVATIVES, 1);
+    for (int i = 0; i < L->nmuscle; i++) one_muscle(s, d, i, x, out, 0);
+    joint_torques(s, d, x, out, 0);
 }

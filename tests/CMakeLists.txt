@@ -180,6 +180,13 @@ add_test(NAME optimizer_cli
          COMMAND ${BASH} ${CMAKE_CURRENT_SOURCE_DIR}/optimizer_cli.sh $<TARGET_FILE:optimizer>
                  $<TARGET_FILE:perturb_weights> ${CMAKE_SOURCE_DIR}/weights/Hamner_modified)
 set_tests_properties(optimizer_cli test_optimizer PROPERTIES ENVIRONMENT "MSK_SHARED=${MSK_SHARED}")
+# test_capacity_paper: `optimizer capacity --protocol paper` (issue 16)
+# against an optimum from spec 3.3's text, its NLP's derivatives, and the
+# scaled muscle parameters from core (issue 14) against msk_muscle_set.
+target_link_libraries(test_capacity_paper PRIVATE optimizer_core)
+target_compile_definitions(test_capacity_paper PRIVATE
+                           MSK_WEIGHTS_DEFAULT="${CMAKE_SOURCE_DIR}/weights/Hamner_modified")
+set_tests_properties(test_capacity_paper PROPERTIES ENVIRONMENT "MSK_SHARED=${MSK_SHARED}")
 
 # Sanitizer builds: suppress leaks inside libhdf5 (tests/lsan.supp), and do
 # not check leaks under mpirun, where OpenMPI's dlopen'ed components leak

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # optimizer_cli.sh OPTIMIZER PERTURB WEIGHTS - `optimizer capacity` end to end
-# on the committed networks (3 poses): the outputs exist and converge; a
+# on the committed networks (3 poses): the outputs exist and converge; the
+# paper's protocol adds its rows (marked) and leaves the default's alone; a
 # weights file altered after vetting is refused naming the muscle; a weights
 # directory without vetted.json is refused; a muscle left out of vetted.json
 # keeps its joints out of the output and is named. WEIGHTS is only read.
@@ -29,6 +30,32 @@ grep -q "not converged: 0" "$tmp/out" || fail "summary does not report convergen
 # ---- usage --------------------------------------------------------------------
 expect 2 "" "$optimizer" capacity --model "$model" --weights "$weights"
 expect 2 "" cap --weights "$weights" --out "$tmp/r" --poses 1
+
+# ---- --protocol paper: the authors' poses on the left side (the hip's -45 and 90 deg lie
+# beyond the networks' -30..70: refused, then evaluated with --allow-extrapolation) ------
+expect 2 "--protocol: 'bogus' is not default or paper" cap --weights "$weights" --protocol bogus --out "$tmp/rq"
+expect 1 "generic: muscle [a-z_0-9]+_l: hip_flexion_l = -0\.785398 outside its domain \[-0\.523599, 1\.22173\]" \
+    cap --weights "$weights" --protocol paper --out "$tmp/rq"
+expect 0 "" cap --weights "$weights" --protocol paper --allow-extrapolation --out "$tmp/rq"
+grep -Eq "^paper protocol: solves: 36 .*not converged: 0" "$tmp/out" || fail "--protocol paper: $(head -3 "$tmp/out")"
+[[ -s $tmp/rq/capacity_paper_knee_angle_l_extension.png ]] || fail "--protocol paper: no PNG"
+/usr/bin/python3 - "$tmp/r" "$tmp/rq" <<'PY' || fail "--protocol paper rows"
+import csv, sys
+rows = lambda d: list(csv.DictReader(open(f"{d}/capacity.tsv"), delimiter="\t"))
+plain, both = rows(sys.argv[1]), rows(sys.argv[2])
+paper = [r for r in both if r["protocol"] == "paper"]
+assert len(paper) == 18 and {r["coordinate"] for r in paper} == {"hip_flexion_l", "knee_angle_l", "ankle_angle_l"}
+assert [r["pose_deg"] for r in paper[:3]] == ["-45", "22.5", "90"], paper[:3]
+# the hip's outer poses are counted outside the domain, the knee's and ankle's are not
+assert all((int(r["muscles_outside_domain"]) > 0) == (r["coordinate"] == "hip_flexion_l" and r["pose_deg"] != "22.5")
+           for r in paper), [(r["coordinate"], r["pose_deg"], r["muscles_outside_domain"]) for r in paper]
+for r in paper:
+    net, form = float(r["capacity_network_Nm"]), float(r["capacity_closed_form_Nm"])
+    assert r["ipopt_status"] == "0" and abs(net - form) < 1e-5 * max(1, abs(form)), r
+# the default protocol's rows do not change with --protocol paper (but for the solve time)
+drop = lambda r: {k: v for k, v in r.items() if k != "solve_ms"}
+assert [drop(r) for r in plain] == [drop(r) for r in both if r["protocol"] == "default"]
+PY
 
 # ---- the training domain: a model outside it is refused, naming body, axis,
 # value and domain; --allow-extrapolation evaluates it and says so ----------

@@ -11,21 +11,33 @@
 
 #define L MLP_GROUP_LANES
 
-/* One entry of 8 lanes (GCC vector extension; two registers on AVX2). */
-typedef double v8 __attribute__((vector_size(L * sizeof(double))));
+/* The vector of the target (GCC vector extension), as mlp.c's lane_vector:
+ * 8 doubles on AVX-512, 4 on AVX, else 2; the 8 lanes of a group are then
+ * L / VL slices, each run on its own. A fixed 8-double vector would be split
+ * by the compiler on AVX2 into pieces that go through the stack (measured:
+ * slower than one network at a time). Each lane's operations, and so the
+ * results, are the same whatever VL is. */
+#if defined(__AVX512F__)
+#define VL 8
+#elif defined(__AVX__)
+#define VL 4
+#else
+#define VL 2
+#endif
+#define SLICES (L / VL)
+typedef double vl __attribute__((vector_size(VL * sizeof(double))));
 
-static inline v8 load8(const double *p)
+static inline vl loadv(const double *p)
 {
-    v8 v;
+    vl v;
     memcpy(&v, p, sizeof v);
     return v;
 }
 
-static inline void store8(double *p, v8 v) { memcpy(p, &v, sizeof v); }
+static inline void storev(double *p, vl v) { memcpy(p, &v, sizeof v); }
 
 /* Keeps the compiler from reassociating across this value
- * (-fassociative-math): the final dot product has mlp.c's order. Through
- * memory, so that it works for a v8 in one register (AVX-512) or two. */
+ * (-fassociative-math): the final dot product has mlp.c's order. */
 #define FIX_ORDER(v) __asm__("" : "+m"(v))
 
 static int round8(int n) { return (n + 7) / 8 * 8; }
@@ -102,41 +114,50 @@ size_t mlp_group_work_size(const mlp_group *g)
 }
 
 /* out[o] = init[o] + sum_r W[o so + r sr] x[r] for o < nout, r < nr (every
- * index an entry of 8 lanes; init NULL: 0): per output one fused
- * multiply-add chain in r order from init, as mlp.c's gemv. Four outputs
- * per pass keep their accumulators in registers. */
-static inline __attribute__((always_inline)) void gemv8(double *restrict out, const double *restrict init,
-                                                        const double *restrict W, int so, int sr,
-                                                        const double *restrict x, int nout, int nr)
+ * index an entry of 8 lanes; init NULL: 0) on the VL lanes of one slice
+ * (the pointers point at its first lane): per output one fused multiply-add
+ * chain in r order from init, as mlp.c's gemv. Four outputs per pass keep
+ * their accumulators in registers. */
+static inline __attribute__((always_inline)) void gemv_slice(double *restrict out, const double *restrict init,
+                                                             const double *restrict W, int so, int sr,
+                                                             const double *restrict x, int nout, int nr)
 {
     int o = 0;
     for (; o + 4 <= nout; o += 4) {
-        v8 a0 = {0}, a1 = {0}, a2 = {0}, a3 = {0};
+        vl a0 = {0}, a1 = {0}, a2 = {0}, a3 = {0};
         if (init) {
-            a0 = load8(init + (size_t)L * o);
-            a1 = load8(init + (size_t)L * (o + 1));
-            a2 = load8(init + (size_t)L * (o + 2));
-            a3 = load8(init + (size_t)L * (o + 3));
+            a0 = loadv(init + (size_t)L * o);
+            a1 = loadv(init + (size_t)L * (o + 1));
+            a2 = loadv(init + (size_t)L * (o + 2));
+            a3 = loadv(init + (size_t)L * (o + 3));
         }
         const double *w = W + (size_t)L * o * so;
         for (int r = 0; r < nr; r++, w += (size_t)L * sr) {
-            v8 xr = load8(x + (size_t)L * r);
-            a0 += load8(w) * xr;
-            a1 += load8(w + (size_t)L * so) * xr;
-            a2 += load8(w + (size_t)L * 2 * so) * xr;
-            a3 += load8(w + (size_t)L * 3 * so) * xr;
+            vl xr = loadv(x + (size_t)L * r);
+            a0 += loadv(w) * xr;
+            a1 += loadv(w + (size_t)L * so) * xr;
+            a2 += loadv(w + (size_t)L * 2 * so) * xr;
+            a3 += loadv(w + (size_t)L * 3 * so) * xr;
         }
-        store8(out + (size_t)L * o, a0);
-        store8(out + (size_t)L * (o + 1), a1);
-        store8(out + (size_t)L * (o + 2), a2);
-        store8(out + (size_t)L * (o + 3), a3);
+        storev(out + (size_t)L * o, a0);
+        storev(out + (size_t)L * (o + 1), a1);
+        storev(out + (size_t)L * (o + 2), a2);
+        storev(out + (size_t)L * (o + 3), a3);
     }
     for (; o < nout; o++) {
-        v8 a = init ? load8(init + (size_t)L * o) : (v8){0};
+        vl a = init ? loadv(init + (size_t)L * o) : (vl){0};
         const double *w = W + (size_t)L * o * so;
-        for (int r = 0; r < nr; r++, w += (size_t)L * sr) a += load8(w) * load8(x + (size_t)L * r);
-        store8(out + (size_t)L * o, a);
+        for (int r = 0; r < nr; r++, w += (size_t)L * sr) a += loadv(w) * loadv(x + (size_t)L * r);
+        storev(out + (size_t)L * o, a);
     }
+}
+
+/* gemv_slice on every slice of the 8 lanes. */
+static void gemv8(double *restrict out, const double *restrict init, const double *restrict W, int so, int sr,
+                  const double *restrict x, int nout, int nr)
+{
+    for (int q = 0; q < SLICES; q++)
+        gemv_slice(out + q * VL, init ? init + q * VL : NULL, W + q * VL, so, sr, x + q * VL, nout, nr);
 }
 
 /* h = tanh(a), d = 1 - h^2 over n doubles (mlp.c's activate). */
@@ -150,20 +171,32 @@ static void activate(double *restrict h, double *restrict d, int n)
     }
 }
 
-/* b3 + w3 . h2 in the order of mlp.c's dot_w3 on every lane: slot s sums
- * the units j = s (mod 8) in j order, then ((s0 + s4) + (s2 + s6)) +
- * ((s1 + s5) + (s3 + s7)), then + b3. */
-static v8 dot_w3(const mlp_group *g, const double *h2)
+/* l = out_mean + out_scale (b3 + w3 . h2), the dot product in the order of
+ * mlp.c's dot_w3 on every lane: slot s sums the units j = s (mod 8) in j
+ * order, then ((s0 + s4) + (s2 + s6)) + ((s1 + s5) + (s3 + s7)), then + b3. */
+static void output(const mlp_group *g, const double *h2, double *l)
 {
-    v8 s[8];
-    for (int k = 0; k < 8; k++) s[k] = (v8){0};
-    for (int j = 0; j < g->nh2_pad; j++) s[j % 8] += load8(g->w3 + (size_t)L * j) * load8(h2 + (size_t)L * j);
-    v8 q[4], t[2];
-    for (int k = 0; k < 4; k++) { q[k] = s[k] + s[k + 4]; FIX_ORDER(q[k]); }
-    for (int k = 0; k < 2; k++) { t[k] = q[k] + q[k + 2]; FIX_ORDER(t[k]); }
-    v8 y = t[0] + t[1];
-    FIX_ORDER(y);
-    return y + load8(g->b3);
+    for (int q = 0; q < SLICES; q++) {
+        int o = q * VL;
+        vl s[8];
+        for (int k = 0; k < 8; k++) s[k] = (vl){0};
+        for (int j = 0; j < g->nh2_pad; j++)
+            s[j % 8] += loadv(g->w3 + (size_t)L * j + o) * loadv(h2 + (size_t)L * j + o);
+        vl t4[4], t2[2];
+        for (int k = 0; k < 4; k++) { t4[k] = s[k] + s[k + 4]; FIX_ORDER(t4[k]); }
+        for (int k = 0; k < 2; k++) { t2[k] = t4[k] + t4[k + 2]; FIX_ORDER(t2[k]); }
+        vl y = t2[0] + t2[1];
+        FIX_ORDER(y);
+        y += loadv(g->b3 + o);
+        storev(l + o, loadv(g->out_mean + o) + loadv(g->out_scale + o) * y);
+    }
+}
+
+/* o = a b over n doubles. */
+static void multiply(double *restrict o, const double *restrict a, const double *restrict b, int n)
+{
+#pragma omp simd
+    for (int e = 0; e < n; e++) o[e] = a[e] * b[e];
 }
 
 /* The work areas: z, h1, d1, h2, d2, then the backward pass's u1, c, gz. */
@@ -190,15 +223,14 @@ static group_work work_areas(const mlp_group *g, double *work)
 static void forward(const mlp_group *g, const double *x, const group_work *w, double *l)
 {
     int nin = g->nin, nh1 = g->nh1, nh2p = g->nh2_pad;
-    for (int k = 0; k < nin; k++)
-        store8(w->z + (size_t)L * k, (load8(x + (size_t)L * k) - load8(g->in_mean + (size_t)L * k)) /
-                                         load8(g->in_scale + (size_t)L * k));
+    double *restrict z = w->z;
+#pragma omp simd
+    for (int e = 0; e < L * nin; e++) z[e] = (x[e] - g->in_mean[e]) / g->in_scale[e];
     gemv8(w->h1, g->b1, g->w1, nin, 1, w->z, nh1, nin);
     activate(w->h1, w->d1, L * nh1);
     gemv8(w->h2, g->b2, g->w2, nh1, 1, w->h1, nh2p, nh1);
     activate(w->h2, w->d2, L * nh2p);
-    v8 y = dot_w3(g, w->h2);
-    store8(l, load8(g->out_mean) + load8(g->out_scale) * y);
+    output(g, w->h2, l);
 }
 
 void mlp_group_value(const mlp_group *g, const double *x, double *work, double *l)
@@ -214,11 +246,9 @@ void mlp_group_gradient(const mlp_group *g, const double *x, int k0, double *wor
     double *d1 = w.d1, *d2 = w.d2, *u1 = w.u1, *c = w.c, *gz = w.gz;
     forward(g, x, &w, l);
     /* backward: u1 = W2^T (d2 . w3), dy/dz_k = sum_i (d1 . u1)_i W1[i][k] */
-    for (int j = 0; j < g->nh2; j++)
-        store8(c + (size_t)L * j, load8(d2 + (size_t)L * j) * load8(g->w3 + (size_t)L * j));
+    multiply(c, d2, g->w3, L * g->nh2);
     gemv8(u1, NULL, g->w2, 1, nh1, c, nh1, g->nh2);
-    for (int i = 0; i < nh1; i++) store8(c + (size_t)L * i, load8(d1 + (size_t)L * i) * load8(u1 + (size_t)L * i));
+    multiply(c, d1, u1, L * nh1);
     gemv8(gz, NULL, g->w1 + (size_t)L * k0, 1, nin, c, nin - k0, nh1);
-    for (int k = k0; k < nin; k++)
-        store8(grad + (size_t)L * (k - k0), load8(gz + (size_t)L * (k - k0)) * load8(g->grad_scale + (size_t)L * k));
+    multiply(grad, gz, g->grad_scale + (size_t)L * k0, L * (nin - k0));
 }

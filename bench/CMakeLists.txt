@@ -4,6 +4,10 @@
 enable_language(CXX)
 add_executable(bench_geometry bench_geometry.c)
 target_link_libraries(bench_geometry PRIVATE msk)
+# bench_native_geometry: time per muscle of the native geometry with exact
+# derivatives (issue 16), values / first / second order.
+add_executable(bench_native_geometry bench_native_geometry.c)
+target_link_libraries(bench_native_geometry PRIVATE msk)
 
 # bench_trainer: training throughput of train_muscle on one muscle, and the
 # evaluation of all muscle networks (bench_trainer.sh runs it beside PyTorch,

@@ -22,7 +22,7 @@
 #define TOPOLOGY_POSES 512
 #define TOPOLOGY_SEED 0x746f706f6c6f6779ull /* "topology" */
 
-static int point_is_active(const msk_path_point *pt, const double *q)
+int msk_path_point_active(const msk_path_point *pt, const double *q)
 {
     if (pt->type != MSK_POINT_CONDITIONAL) return 1;
     double v = q[pt->coord];
@@ -142,7 +142,7 @@ static double path_length(const msk_model *m, msk_data *d, const msk_path *mu, i
     for (int i = 0; i < mu->npoint; i++) {
         int ip = mu->point_adr + i;
         const msk_path_point *pt = &m->points[ip];
-        d->point_active[ip] = (unsigned char)point_is_active(pt, d->q);
+        d->point_active[ip] = (unsigned char)msk_path_point_active(pt, d->q);
         if (!d->point_active[ip]) continue;
         path_node *cur = &nodes[have_prev ? 1 : 0];
         double loc[3], *x = d->point_pos + 3 * ip;

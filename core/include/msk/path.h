@@ -46,6 +46,11 @@ double msk_path_force_length(const msk_model *m, msk_data *d, int path_force,
 void msk_path_opensim_moment_arms(const msk_model *m, msk_data *d, int muscle, int ncoord, const int *coords,
                                   double *moment_arms);
 
+/* 1 when path point pt is active at q (after the couplers): always, but for
+ * a ConditionalPathPoint only within its range +- OpenSim's 1e-5. Shared
+ * with the native geometry (native_geometry.h), which decides alike. */
+int msk_path_point_active(const msk_path_point *pt, const double *q);
+
 /* d->length and d->moment_arm for every muscle (after msk_kinematics). */
 void msk_path_all(const msk_model *m, msk_data *d);
 

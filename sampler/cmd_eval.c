@@ -6,7 +6,15 @@
  * <muscle>.length and <muscle>.moment_arm.<coordinate> for each of the
  * muscle's coordinates (spec 3b), muscles in model order or as listed; the
  * list may name path forces too (PathActuator, PathSpring, ...), whose
- * columns are the same. */
+ * columns are the same.
+ *
+ * --derivatives (issue 16): every muscle's geometry from msk_native_geometry
+ * on the model as read, its factors the row's (no scaled copy), with its
+ * exact derivatives after each muscle's columns:
+ *   <muscle>.length.d.scale.<body>.<axis>                    dl/df
+ *   <muscle>.moment_arm.<c>.d.<coordinate>                   dR_c/dq
+ *   <muscle>.moment_arm.<c>.d.scale.<body>.<axis>            dR_c/df
+ * (the muscle's coordinates and bodies, model order; moment arms -dl/dq). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -14,6 +22,7 @@
 
 #include "msk/kinematics.h"
 #include "msk/model.h"
+#include "msk/native_geometry.h"
 #include "msk/osim.h"
 #include "msk/path.h"
 #include "msk/scale.h"
@@ -40,10 +49,16 @@ typedef struct eval_state {
     msk_model *scaled;    /* cache: consecutive rows often share factors */
     msk_data *data;
     int derivative;       /* moment arms as -dl/dq, not as OpenSim reports them */
+    msk_native_geometry *native; /* --derivatives: the geometry and its derivatives */
+    double *dl_df, *dR_dq, *dR_df; /* one muscle's derivatives (native.h limits) */
 } eval_state;
 
 static void eval_free(eval_state *s)
 {
+    msk_native_geometry_destroy(s->native);
+    free(s->dl_df);
+    free(s->dR_dq);
+    free(s->dR_df);
     if (s->data)
         msk_data_destroy(s->data);
     if (s->scaled)
@@ -190,6 +205,31 @@ static int select_paths(eval_state *s, const char *list, msk_error *err)
     }
 }
 
+/* "\t<prefix>.d.scale.<body>.<axis>" for each factor of the path's bodies. */
+static void print_factor_columns(const msk_model *m, const msk_path *path, const char *prefix,
+                                 const char *prefix2, FILE *out)
+{
+    for (int b = 0; b < path->nbody; b++)
+        for (int e = 0; e < 3; e++)
+            fprintf(out, "\t%s%s.d.scale.%s.%c", prefix, prefix2,
+                    MSK_NAME(m, m->bodies[m->muscle_bodies[path->body_adr + b]].name), "xyz"[e]);
+}
+
+/* --derivatives: dl/df, dR/dq, dR/df column names of one muscle. */
+static void print_derivative_header(const msk_model *m, const msk_path *path, const int *coords,
+                                    const char *name, FILE *out)
+{
+    print_factor_columns(m, path, name, ".length", out);
+    for (int c = 0; c < path->ncoord; c++) {
+        const char *cn = MSK_NAME(m, m->coords[coords[c]].name);
+        for (int k = 0; k < path->ncoord; k++)
+            fprintf(out, "\t%s.moment_arm.%s.d.%s", name, cn, MSK_NAME(m, m->coords[coords[k]].name));
+        char arm[512];
+        snprintf(arm, sizeof arm, ".moment_arm.%s", cn);
+        print_factor_columns(m, path, name, arm, out);
+    }
+}
+
 static void print_header(const eval_state *s, FILE *out)
 {
     const msk_model *m = s->model;
@@ -201,6 +241,8 @@ static void print_header(const eval_state *s, FILE *out)
         for (int c = 0; c < path->ncoord; c++)
             fprintf(out, "\t%s.moment_arm.%s", name,
                     MSK_NAME(m, m->coords[coords[c]].name));
+        if (s->native)
+            print_derivative_header(m, path, coords, name, out);
     }
     fputc('\n', out);
 }
@@ -294,6 +336,62 @@ static int print_row(eval_state *s, const msk_model *scaled, int r, FILE *out,
     return MSK_OK;
 }
 
+static void print_values(const double *v, int n, FILE *out)
+{
+    for (int i = 0; i < n; i++)
+        fprintf(out, "\t%.17g", v[i]);
+}
+
+/* --derivatives: one evaluation per muscle on the model as read, at the
+ * row's factors and pose (msk_native_geometry applies the couplers). */
+static int print_native_row(eval_state *s, int r, FILE *out, msk_error *err)
+{
+    const msk_model *m = s->model;
+    double arms[MSK_NATIVE_MAX_COORD];
+    for (int k = 0; k < s->npath; k++) {
+        int i = s->paths[k].index, nc, nf;
+        msk_native_geometry_sizes(s->native, i, &nc, &nf);
+        double l = msk_native_geometry_eval(s->native, i, s->factors, s->data->q, arms, s->dl_df, s->dR_dq,
+                                            s->dR_df);
+        int finite = isfinite(l);
+        for (int j = 0; j < nc * nc; j++)
+            finite = finite && isfinite(s->dR_dq[j]);
+        for (int j = 0; j < nc * nf; j++)
+            finite = finite && isfinite(s->dR_df[j]);
+        if (!finite)
+            return msk_error_set(err, "%s:%d: muscle '%s': geometry is not finite", s->input->name,
+                                 s->input->line[r], name_of(m, s->paths[k]));
+        fprintf(out, "%s%.17g", k ? "\t" : "", l);
+        print_values(arms, nc, out);
+        print_values(s->dl_df, nf, out);
+        for (int c = 0; c < nc; c++) {
+            print_values(s->dR_dq + c * nc, nc, out);
+            print_values(s->dR_df + c * nf, nf, out);
+        }
+    }
+    fputc('\n', out);
+    return MSK_OK;
+}
+
+/* --derivatives: muscles only (the native geometry is per muscle), moment
+ * arms as -dl/dq (the derivatives' convention). */
+static int setup_native(eval_state *s, msk_error *err)
+{
+    for (int k = 0; k < s->npath; k++)
+        if (s->paths[k].is_path_force)
+            return msk_error_set(err, "--derivatives: '%.200s' is a path force (derivatives are for muscles only)",
+                                 name_of(s->model, s->paths[k]));
+    s->native = msk_native_geometry_create(s->model, err);
+    if (!s->native)
+        return MSK_FAIL;
+    s->dl_df = malloc(sizeof *s->dl_df * MSK_NATIVE_MAX_DIR);
+    s->dR_dq = malloc(sizeof *s->dR_dq * MSK_NATIVE_MAX_COORD * MSK_NATIVE_MAX_COORD);
+    s->dR_df = malloc(sizeof *s->dR_df * MSK_NATIVE_MAX_COORD * MSK_NATIVE_MAX_DIR);
+    if (!s->dl_df || !s->dR_dq || !s->dR_df)
+        return msk_error_set(err, "out of memory");
+    return MSK_OK;
+}
+
 static int setup(eval_state *s, const char *model_path, const char *generic_path, const char *plan_path,
                  const char *input_path, const char *muscles, msk_error *err)
 {
@@ -326,15 +424,19 @@ static int setup(eval_state *s, const char *model_path, const char *generic_path
 }
 
 int sampler_eval(const char *model_path, const char *generic_path, const char *plan_path,
-                 const char *input_path, const char *muscles, int derivative, FILE *out,
+                 const char *input_path, const char *muscles, int derivative, int derivatives, FILE *out,
                  msk_error *err)
 {
     eval_state s = {0};
     s.derivative = derivative;
     int status = setup(&s, model_path, generic_path, plan_path, input_path, muscles, err);
+    if (status == MSK_OK && derivatives)
+        status = setup_native(&s, err);
     if (status == MSK_OK)
         print_header(&s, out);
-    for (int r = 0; status == MSK_OK && r < s.input->nrow; r++) {
+    for (int r = 0; status == MSK_OK && s.native && r < s.input->nrow; r++)
+        status = read_row(&s, r, err) ? MSK_FAIL : print_native_row(&s, r, out, err);
+    for (int r = 0; status == MSK_OK && !s.native && r < s.input->nrow; r++) {
         const msk_model *scaled;
         if (read_row(&s, r, err) || !(scaled = scaled_model(&s, r, err))) {
             status = MSK_FAIL;

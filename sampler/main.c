@@ -3,13 +3,15 @@
  *   sampler info  --model M.osim [--generic G.osim] [--plan PLAN]
  *   sampler scale --model M.osim --scales S.tsv [--mass KG] --out scaled.osim
  *   sampler eval  --model M.osim --input IN.tsv [--muscles a,b,...] [--generic G.osim] [--plan PLAN]
- *                 [--moment-arms opensim|derivative]
+ *                 [--moment-arms opensim|derivative] [--derivatives]
  *
  * --generic: take each muscle's coordinates and bodies from the generic model
  * (spec 3b) when M is a scaled model; --plan: by that plan's coordinate rule
  * and ranges (data/README.md, "Plans"), as `sampler run --plan` does.
  * eval --muscles may also name path forces (PathActuator, PathSpring, ...:
  * the `path_forces` section of info); without it eval prints muscles only.
+ * eval --derivatives: the native geometry (msk/native_geometry.h) with its
+ * exact dl/df, dR/dq and dR/df columns (muscles only; moment arms -dl/dq).
  *   sampler run   --model M.osim --out data/NAME.h5 [--models N] [--seed S]
  *                 [--threads N] [--muscles a,b,...] [--plan PLAN] [--resume] [--force]
  *   sampler export --data F.h5 --muscle NAME
@@ -29,16 +31,16 @@
 enum {
     OPT_MODEL, OPT_SCALES, OPT_MASS, OPT_OUT, OPT_INPUT, OPT_MUSCLES, OPT_GENERIC,
     OPT_MODELS, OPT_SEED, OPT_THREADS, OPT_PLAN, OPT_DATA, OPT_MUSCLE, OPT_MOMENT_ARMS,
-    OPT_RESUME, OPT_FORCE, /* flags: no value */
+    OPT_RESUME, OPT_FORCE, OPT_DERIVATIVES, /* flags: no value */
     NOPT
 };
 #define BIT(o) MSK_CLI_BIT(o)
-#define FLAGS (BIT(OPT_RESUME) | BIT(OPT_FORCE))
+#define FLAGS (BIT(OPT_RESUME) | BIT(OPT_FORCE) | BIT(OPT_DERIVATIVES))
 
 static const char *const option_names[NOPT] = {
     "--model", "--scales", "--mass", "--out", "--input", "--muscles", "--generic",
     "--models", "--seed", "--threads", "--plan", "--data", "--muscle", "--moment-arms",
-    "--resume", "--force",
+    "--resume", "--force", "--derivatives",
 };
 
 enum { EXIT_ERROR = MSK_EXIT_ERROR, EXIT_USAGE = MSK_EXIT_USAGE };
@@ -63,13 +65,18 @@ static int run_scale(const char *const *opt, msk_error *err)
 
 static int run_eval(const char *const *opt, msk_error *err)
 {
-    const char *kind = opt[OPT_MOMENT_ARMS] ? opt[OPT_MOMENT_ARMS] : "opensim";
+    int derivatives = opt[OPT_DERIVATIVES] != NULL;
+    const char *kind = opt[OPT_MOMENT_ARMS] ? opt[OPT_MOMENT_ARMS] : derivatives ? "derivative" : "opensim";
     if (strcmp(kind, "opensim") != 0 && strcmp(kind, "derivative") != 0) {
         fprintf(stderr, "sampler eval: --moment-arms: '%s' is not 'opensim' or 'derivative'\n", kind);
         return EXIT_USAGE;
     }
+    if (derivatives && strcmp(kind, "derivative") != 0) {
+        fprintf(stderr, "sampler eval: --derivatives gives moment arms as -dl/dq (--moment-arms derivative)\n");
+        return EXIT_USAGE;
+    }
     return sampler_eval(opt[OPT_MODEL], opt[OPT_GENERIC], opt[OPT_PLAN], opt[OPT_INPUT], opt[OPT_MUSCLES],
-                        strcmp(kind, "derivative") == 0, stdout, err) ? EXIT_ERROR : 0;
+                        strcmp(kind, "derivative") == 0, derivatives, stdout, err) ? EXIT_ERROR : 0;
 }
 
 /* A whole number in [lo, hi] from an option value. */
@@ -110,8 +117,9 @@ static const msk_cli_command commands[] = {
      BIT(OPT_MODEL) | BIT(OPT_SCALES) | BIT(OPT_MASS) | BIT(OPT_OUT),
      BIT(OPT_MODEL) | BIT(OPT_SCALES) | BIT(OPT_OUT), run_scale},
     {"eval", "--model M.osim --input IN.tsv [--muscles a,b,...] [--generic G.osim] [--plan PLAN] "
-             "[--moment-arms opensim|derivative]",
-     BIT(OPT_MODEL) | BIT(OPT_INPUT) | BIT(OPT_MUSCLES) | BIT(OPT_GENERIC) | BIT(OPT_PLAN) | BIT(OPT_MOMENT_ARMS),
+             "[--moment-arms opensim|derivative] [--derivatives]",
+     BIT(OPT_MODEL) | BIT(OPT_INPUT) | BIT(OPT_MUSCLES) | BIT(OPT_GENERIC) | BIT(OPT_PLAN) | BIT(OPT_MOMENT_ARMS) |
+         BIT(OPT_DERIVATIVES),
      BIT(OPT_MODEL) | BIT(OPT_INPUT), run_eval},
     {"run",
      "--model M.osim --out data/NAME.h5 [--models N] [--seed S] [--threads N] [--muscles a,b,...] "

@@ -29,9 +29,11 @@ int sampler_scale(const char *model_path, const char *scales_path,
  * scale.<body>.x|y|z columns). muscles: comma-separated names, or NULL for
  * all muscles in model order. Moment arms as OpenSim's computeMomentArm
  * reports them (msk_path_opensim_moment_arms), or with derivative -dl/dq,
- * the datasets' (they differ for BallJoint and FreeJoint rotations only). */
+ * the datasets' (they differ for BallJoint and FreeJoint rotations only).
+ * derivatives: the native geometry (msk/native_geometry.h) with its exact
+ * dl/df, dR/dq, dR/df columns (muscles only; moment arms -dl/dq). */
 int sampler_eval(const char *model_path, const char *generic_path, const char *plan_path,
-                 const char *input_path, const char *muscles, int derivative, FILE *out,
+                 const char *input_path, const char *muscles, int derivative, int derivatives, FILE *out,
                  msk_error *err);
 
 #endif

@@ -262,4 +262,30 @@ cmp -s "$tmp/out" "$tmp/ma_opensim.tsv" || fail "--moment-arms derivative differ
 expect 2 "--moment-arms: 'torque' is not 'opensim' or 'derivative'" "$sampler" eval --model "$model" \
     --input "$tmp/ma.tsv" --moment-arms torque
 
+# --derivatives (issue 16): the native geometry's values equal the scaled
+# model's (1e-12), its dR/dq column a central difference of the moment arm
+# (rows at knee -1 +- 1e-5), its dl/df one of the length (femur x +- 1e-5)
+printf 'knee_angle_l\thip_rotation_l\tscale.femur_l.x\n-1\t0.3\t1.1\n-0.99999\t0.3\t1.1\n-1.00001\t0.3\t1.1\n-1\t0.3\t1.10001\n-1\t0.3\t1.09999\n' \
+    >"$tmp/nd.tsv"
+expect 0 "" "$sampler" eval --model "$model" --input "$tmp/nd.tsv" --muscles add_mag2_l,vas_med_l --derivatives
+cp "$tmp/out" "$tmp/nd_native.tsv"
+expect 0 "" "$sampler" eval --model "$model" --input "$tmp/nd.tsv" --muscles add_mag2_l,vas_med_l --moment-arms derivative
+awk -F'\t' 'NR == FNR { if (FNR == 1) for (i = 1; i <= NF; i++) col[$i] = i; else for (i = 1; i <= NF; i++) v[FNR, i] = $i; next }
+     FNR == 1 { for (i = 1; i <= NF; i++) nat[$i] = i; for (n in col) if (!(n in nat)) { print "missing " n; bad = 1 } next }
+     { for (n in col) { d = $nat[n] - v[FNR, col[n]]; if (d < 0) d = -d; if (d > 1e-12) { print n " row " FNR ": " d; bad = 1 } } }
+     END { exit bad }' "$tmp/out" "$tmp/nd_native.tsv" || fail "--derivatives: values differ from the scaled model's"
+awk -F'\t' 'NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; next } { for (i = 1; i <= NF; i++) v[NR, i] = $i }
+     END {
+         fd = (v[3, c["vas_med_l.moment_arm.knee_angle_l"]] - v[4, c["vas_med_l.moment_arm.knee_angle_l"]]) / 2e-5
+         ex = v[2, c["vas_med_l.moment_arm.knee_angle_l.d.knee_angle_l"]]
+         fl = (v[5, c["vas_med_l.length"]] - v[6, c["vas_med_l.length"]]) / 2e-5
+         el = v[2, c["vas_med_l.length.d.scale.femur_l.x"]]
+         d1 = fd - ex; d2 = fl - el; if (d1 < 0) d1 = -d1; if (d2 < 0) d2 = -d2
+         if (d1 > 1e-8 || d2 > 1e-8) { print "dR/dq " ex " vs " fd ", dl/df " el " vs " fl; exit 1 } }' \
+    "$tmp/nd_native.tsv" || fail "--derivatives: columns are not the derivatives"
+expect 2 "--derivatives gives moment arms as -dl/dq" "$sampler" eval --model "$model" --input "$tmp/nd.tsv" \
+    --derivatives --moment-arms opensim
+expect 1 "--derivatives: 'tendon_spring' is a path force" "$sampler" eval --model "$tmp/path_forces.osim" \
+    --input "$tmp/knee.tsv" --muscles tendon_spring,vastus --derivatives
+
 summary

@@ -184,10 +184,16 @@ int predict_run(const predict_run_args *a, msk_error *err)
         fprintf(stderr, "optimizer predict: %s, mesh %d: %d variables, %d constraints, %d Jacobian entries, %d threads\n",
                 a->cfg.task == PREDICT_SPRINT ? "sprint" : "marathon", L->N, np->nx, np->ng, np->nnz, p->nthread);
     progress g = {p, iterate_path, now(), 0, {{0}}, 0};
+    /* The authors' options (spec 6.8), and MUMPS's pivot tolerance kept at
+       its 1e-6: when iterative refinement stalls (the limited-memory
+       Hessian's low-rank solves), Ipopt raises it to 0.1 for the rest of the
+       solve (sqrt steps), and each factorisation then costs 1.7x as much
+       (measured, README); a stalled refinement below 1e-5 is accepted
+       instead, above it the system is treated as singular, as Ipopt does. */
     nlp_options o = {.tol = 1e-3, .constr_viol_tol = 1e-5, .max_iter = a->max_iter > 0 ? a->max_iter : 100000,
                      .print_level = 0, .bfgs = 1,
                      .ipopt_options = "bound_push=1e-32,bound_frac=1e-32,slack_bound_push=1e-32,"
-                                      "slack_bound_frac=1e-32",
+                                      "slack_bound_frac=1e-32,mumps_pivtolmax=1e-6",
                      .iterate = on_iteration, .iterate_user = &g};
     double *x = malloc(sizeof(double) * np->nx);
     nlp_result r = {0};

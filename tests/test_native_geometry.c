@@ -13,7 +13,8 @@
  *   lambda   against msk_scale's lengths at lambda's pose, dlambda against
  *            central differences; v_mt and its derivatives from R;
  *   orders   the value computed without derivatives, with first only and
- *            with second derivatives is the same bits.
+ *            with second derivatives is the same bits (R too); dR/dq
+ *            without the factor directions is the same.
  * Samples whose conditional points switch within the difference step are
  * skipped. Prints the worst errors (tests/README.md quotes them). */
 #include "msk/kinematics.h"
@@ -87,6 +88,13 @@ static void check_pose(const msk_model *m, msk_native_geometry *g, const msk_mod
     double l0 = msk_native_geometry_eval(g, i, f, q, NULL, NULL, NULL, NULL);
     double l1 = msk_native_geometry_eval(g, i, f, q, B->Rp, NULL, NULL, NULL);
     TEST_CHECK(l0 == l && l1 == l, "%s: value differs by order (%.17g %.17g %.17g)", name, l0, l1, l);
+    /* second order along q only (no factor directions): the same dR/dq */
+    double dRq_only[MSK_NATIVE_MAX_COORD * MSK_NATIVE_MAX_COORD];
+    double l2 = msk_native_geometry_eval(g, i, f, q, B->Rm, NULL, dRq_only, NULL);
+    TEST_CHECK(l2 == l, "%s: value differs without factor directions", name);
+    for (int j = 0; j < nc * nc; j++)
+        TEST_CHECK(fabs(dRq_only[j] - B->dR_dq[j]) <= 1e-15 * (1 + fabs(B->dR_dq[j])),
+                   "%s: dR/dq differs without factor directions", name);
     double lref = reference(scaled, d, q, i, B->Rref, B->here);
     double e = fabs(l - lref);
     if (e > w->value) w->value = e;

@@ -163,8 +163,8 @@ static void set_coordinates(msk_native_geometry *g, const msk_muscle *mu, const 
 
 /* ---- bodies ----------------------------------------------------------------------- */
 /* Slots of the muscle's bodies (their list order) and their factor jets,
- * directions ncoord + 3 slot + axis; the base body at identity. Ground has
- * no factors (the ScaleTool scales nothing on it). */
+ * directions ncoord + 3 slot + axis when seeded; the base body at identity.
+ * Ground has no factors (the ScaleTool scales nothing on it). */
 static void set_bodies(msk_native_geometry *g, int i, const double *factors, int seeded)
 {
     const msk_model *m = g->m;
@@ -317,14 +317,15 @@ static void path_length(msk_native_geometry *g, const msk_muscle *mu, double *L)
     }
 }
 
-/* The muscle's path over the current jet space: L (a scratch jet). */
-static void muscle_length(msk_native_geometry *g, int i, const double *factors, const double *q, int seeded,
-                          double *L)
+/* The muscle's path over the current jet space: L (a scratch jet). The
+ * coordinates are seeded when the space has directions, the factors when
+ * it has theirs too. */
+static void muscle_length(msk_native_geometry *g, int i, const double *factors, const double *q, double *L)
 {
     const msk_muscle *mu = &g->m->muscles[i];
     const ng_muscle *nm = &g->mus[i];
-    set_coordinates(g, mu, q, seeded);
-    set_bodies(g, i, factors, seeded);
+    set_coordinates(g, mu, q, g->S.nd > 0);
+    set_bodies(g, i, factors, g->S.nd > mu->ncoord);
     for (int c = 0; c < nm->nchain; c++) joint_pose(g, &g->m->joints[g->chain[nm->chain_adr + c]]);
     path_length(g, mu, L);
     const int *bodies = g->m->muscle_bodies + mu->body_adr;
@@ -335,11 +336,12 @@ double msk_native_geometry_eval(msk_native_geometry *g, int muscle, const double
                                 double *moment_arms, double *dl_df, double *dR_dq, double *dR_df)
 {
     const msk_muscle *mu = &g->m->muscles[muscle];
-    int nc = mu->ncoord, nf = 3 * mu->nbody, nd = nc + nf;
-    int second = dR_dq || dR_df, first = second || moment_arms || dl_df;
-    set_space(g, second ? nc : 0, first ? nd : 0);
+    int nc = mu->ncoord, nf = 3 * mu->nbody;
+    int second = dR_dq || dR_df, first = second || moment_arms || dl_df, along_f = dl_df || dR_df;
+    int nd = first ? nc + (along_f ? nf : 0) : 0;
+    set_space(g, second ? nc : 0, nd);
     double *L = tmp_jet(g, TEMP_JETS - 1);
-    muscle_length(g, muscle, factors, q, first, L);
+    muscle_length(g, muscle, factors, q, L);
     const double *grad = L + 1, *hess = L + 1 + nd;
     for (int c = 0; moment_arms && c < nc; c++) moment_arms[c] = -grad[c];
     for (int j = 0; dl_df && j < nf; j++) dl_df[j] = grad[nc + j];
@@ -385,7 +387,7 @@ double msk_native_geometry_lambda(msk_native_geometry *g, int muscle, const doub
     int nc = mu->ncoord, nf = 3 * mu->nbody;
     set_space(g, 0, dlambda ? nc + nf : 0);
     double *L = tmp_jet(g, TEMP_JETS - 1), l0 = g->mus[muscle].l0;
-    muscle_length(g, muscle, factors, lambda_pose(g, muscle), dlambda != NULL, L);
+    muscle_length(g, muscle, factors, lambda_pose(g, muscle), L);
     for (int j = 0; dlambda && j < nf; j++) dlambda[j] = L[1 + nc + j] / l0;
     return L[0] / l0;
 }
@@ -499,7 +501,7 @@ static int unit_lengths(msk_native_geometry *g, msk_error *err)
     for (int i = 0; i < m->nmuscle && status == MSK_OK; i++) {
         set_space(g, 0, 0);
         double *L = tmp_jet(g, TEMP_JETS - 1);
-        muscle_length(g, i, ones, lambda_pose(g, i), 0, L);
+        muscle_length(g, i, ones, lambda_pose(g, i), L);
         g->mus[i].l0 = L[0];
         if (!(L[0] > 0.0))
             status = msk_error_set(err, "native geometry: muscle '%s' has length %g at q = 0",

@@ -62,8 +62,9 @@ void msk_native_geometry_sizes(const msk_native_geometry *g, int muscle, int *nc
  * and, when non-NULL: moment_arms R (ncoord of the muscle), dl_df (nfactor),
  * dR_dq (ncoord x ncoord, row-major: dR_c/dq_k at [c ncoord + k]) and dR_df
  * (ncoord x nfactor). The signature of msk_mlp_geometry, whose outputs these
- * replace. Only the orders needed are computed: without dR_dq and dR_df no
- * second derivatives, without any output no derivatives at all. */
+ * replace. Only what is asked for is computed: without dR_dq and dR_df no
+ * second derivatives, without dl_df and dR_df none along the factors,
+ * without any output no derivatives at all (the value is the same bits). */
 double msk_native_geometry_eval(msk_native_geometry *g, int muscle, const double *factors, const double *q,
                                 double *moment_arms, double *dl_df, double *dR_dq, double *dR_df);
 

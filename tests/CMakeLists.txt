@@ -217,6 +217,9 @@ target_link_libraries(test_muscle_set PRIVATE optimizer_core)
 target_include_directories(test_muscle_set PRIVATE ${CMAKE_SOURCE_DIR}/core/src)
 target_compile_definitions(test_muscle_set PRIVATE
                            MSK_WEIGHTS_DEFAULT="${CMAKE_SOURCE_DIR}/weights/Hamner_modified")
+# test_muscle_set_native: the same set on the native geometry (issue 16);
+# muscle_set_internal.h's scalar path is private to core.
+target_include_directories(test_muscle_set_native PRIVATE ${CMAKE_SOURCE_DIR}/core/src)
 
 # test_contact_audit: the validator's contact audit (validator_audit): the
 # forward map and block Jacobian of the sprint model with ground contact, and

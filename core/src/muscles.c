@@ -4,7 +4,9 @@
  * Values alone (jac NULL) go across the muscles: the networks eight at a
  * time (mlp_group.h, the same bits as one at a time), the muscle equations
  * in one vectorised loop (muscle_point_vector.c, a few ulp from libm's);
- * with the Jacobian one muscle at a time (muscle_point_tangent.c). */
+ * with the Jacobian one muscle at a time (muscle_point_tangent.c).
+ * MSK_GEOMETRY_NATIVE puts msk_native_geometry in the networks' place (one
+ * muscle at a time on both paths; its workspace lives in the data). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -13,6 +15,7 @@
 #include "mlp_group.h"
 #include "msk/muscle.h"
 #include "msk/muscles.h"
+#include "msk/native_geometry.h"
 #include "muscle_point_internal.h"
 #include "muscle_set_internal.h"
 
@@ -41,6 +44,8 @@ typedef struct set_muscle {
     int col[MSK_MLP_MAX_IN];      /* input column of each network input      */
     int coord[MSK_MLP_MAX_IN];    /* its coordinates (model indices)         */
     double l0;                    /* l_mt(1, q = 0), the generic length      */
+    int nat[MSK_MLP_MAX_IN];      /* native: index of factor input k among
+                                     msk_native_geometry's factors           */
     msk_muscle_point_params p;
 } set_muscle;
 
@@ -56,6 +61,7 @@ typedef struct net_group {
 
 struct msk_muscle_set {
     const msk_model *m;
+    msk_geometry_source geometry;
     msk_muscle_set_layout L;
     set_muscle *mus;
     int ngroup;                   /* networks 8 at a time (values, scaling)  */
@@ -85,6 +91,9 @@ struct msk_muscle_set_data {
     double *gwork;                /* mlp_group_gradient's workspace          */
     double *R;                    /* nmuscle x MSK_MLP_MAX_IN moment arms    */
     double *point_in, *point_out; /* NIN x nmuscle, NOUT x nmuscle columns   */
+    /* the native geometry */
+    msk_native_geometry *native;  /* its workspace (one per data)            */
+    double *qn;                   /* ncoord: defaults, a muscle's q written in */
 };
 
 static int factor_column(const msk_muscle_set_layout *L, int source) { return L->scale + source - 3; }
@@ -112,12 +121,35 @@ static void make_layout(const msk_model *m, msk_muscle_set_layout *L)
     L->noutput = L->metabolic_rate + 1;
 }
 
-static int setup_muscle(msk_muscle_set *s, const msk_muscle_set_config *c, int i, msk_error *err)
+/* Native geometry inputs: the factors of the muscle's bodies but ground's,
+ * then its coordinates, in msk_native_geometry's order. */
+static void setup_native_inputs(msk_muscle_set *s, int i)
 {
     const msk_model *m = s->m;
     set_muscle *mu = &s->mus[i];
     const msk_muscle *mm = &m->muscles[i];
-    const char *name = MSK_NAME(m, mm->name);
+    mu->nfactor = 0;
+    for (int k = 0; k < mm->nbody; k++) {
+        int b = m->muscle_bodies[mm->body_adr + k];
+        for (int e = 0; b > 0 && e < 3; e++) {
+            mu->nat[mu->nfactor] = 3 * k + e;
+            mu->col[mu->nfactor++] = factor_column(&s->L, 3 * b + e);
+        }
+    }
+    mu->ncm = mm->ncoord;
+    mu->nin = mu->nfactor + mu->ncm;
+    for (int k = 0; k < mu->ncm; k++) {
+        mu->coord[k] = m->muscle_coords[mm->coord_adr + k];
+        mu->col[mu->nfactor + k] = s->L.q + mu->coord[k];
+    }
+}
+
+/* The network's inputs and its generic length l(1, 0). */
+static int setup_network_inputs(msk_muscle_set *s, const msk_muscle_set_config *c, int i, msk_error *err)
+{
+    const msk_model *m = s->m;
+    set_muscle *mu = &s->mus[i];
+    const char *name = MSK_NAME(m, m->muscles[i].name);
     mu->net = c->nets[i];
     if (!mu->net) return msk_error_set(err, "muscle %s: no network", name);
     mu->nin = mu->net->nin;
@@ -132,15 +164,26 @@ static int setup_muscle(msk_muscle_set *s, const msk_muscle_set_config *c, int i
         mu->col[k] = src >= 0 ? factor_column(&s->L, src) : s->L.q + (-1 - src);
         if (src < 0) mu->coord[k - mu->nfactor] = -1 - src;
     }
+    double x[MSK_MLP_MAX_IN];
+    for (int k = 0; k < mu->nin; k++) x[k] = k < mu->nfactor ? 1.0 : 0.0;
+    mu->l0 = msk_mlp_value(mu->net, x);
+    if (!(mu->l0 > 0.0)) return msk_error_set(err, "muscle %s: network length %g at q = 0", name, mu->l0);
+    return MSK_OK;
+}
+
+static int setup_muscle(msk_muscle_set *s, const msk_muscle_set_config *c, int i, msk_error *err)
+{
+    const msk_model *m = s->m;
+    set_muscle *mu = &s->mus[i];
+    const msk_muscle *mm = &m->muscles[i];
+    const char *name = MSK_NAME(m, mm->name);
+    if (s->geometry == MSK_GEOMETRY_NATIVE) setup_native_inputs(s, i);
+    else if (setup_network_inputs(s, c, i, err)) return MSK_FAIL;
     if (!(c->sigma[i] > 0.0) || !(c->slow_twitch[i] >= 0.0 && c->slow_twitch[i] <= 1.0))
         return msk_error_set(err, "muscle %s: specific tension %g Pa or slow-twitch ratio %g out of range", name,
                              c->sigma[i], c->slow_twitch[i]);
     mu->p = (msk_muscle_point_params){mm->f_iso, mm->l_opt, mm->l_ts, mm->pennation, c->sigma[i],
                                       c->slow_twitch[i], mm->f_iso * mm->l_opt / c->sigma[i]};
-    double x[MSK_MLP_MAX_IN];
-    for (int k = 0; k < mu->nin; k++) x[k] = k < mu->nfactor ? 1.0 : 0.0;
-    mu->l0 = msk_mlp_value(mu->net, x);
-    if (!(mu->l0 > 0.0)) return msk_error_set(err, "muscle %s: network length %g at q = 0", name, mu->l0);
     return MSK_OK;
 }
 
@@ -245,8 +288,7 @@ static int build_groups(msk_muscle_set *s)
     int *keys = malloc(sizeof(int) * SHAPE_KEYS * ((size_t)nm + 1)), *order = malloc(sizeof(int) * ((size_t)nm + 1));
     s->ngroup = (nm + MLP_GROUP_LANES - 1) / MLP_GROUP_LANES;
     s->groups = calloc((size_t)s->ngroup + 1, sizeof *s->groups);
-    s->par = malloc(sizeof(double) * MUSCLE_NPAR * ((size_t)nm + 1));
-    if (!keys || !order || !s->groups || !s->par) { free(keys); free(order); return MSK_FAIL; }
+    if (!keys || !order || !s->groups) { free(keys); free(order); return MSK_FAIL; }
     for (int i = 0; i < nm; i++) {
         const set_muscle *mu = &s->mus[i];
         int *k = keys + SHAPE_KEYS * i;
@@ -278,11 +320,30 @@ static int build_groups(msk_muscle_set *s)
         if (mlp_group_work_size(&ng->net) > s->group_work) s->group_work = mlp_group_work_size(&ng->net);
     }
     free(order);
+    return MSK_OK;
+}
+
+/* The parameter columns of the vectorised muscle equations. */
+static int build_parameters(msk_muscle_set *s)
+{
+    int nm = s->L.nmuscle;
+    s->par = malloc(sizeof(double) * MUSCLE_NPAR * ((size_t)nm + 1));
+    if (!s->par) return MSK_FAIL;
     for (int i = 0; i < nm; i++) {
         const msk_muscle_point_params *p = &s->mus[i].p;
         const double field[MUSCLE_NPAR] = {p->f_iso, p->l_opt, p->l_ts, p->alpha0, p->sigma, p->slow_twitch, p->volume};
         for (int f = 0; f < MUSCLE_NPAR; f++) s->par[(size_t)f * nm + i] = field[f];
     }
+    return MSK_OK;
+}
+
+/* The native geometry's limits and coupler rule, checked once with a
+ * workspace of its own (each data makes its own). */
+static int check_native(const msk_model *m, msk_error *err)
+{
+    msk_native_geometry *g = msk_native_geometry_create(m, err);
+    if (!g) return MSK_FAIL;
+    msk_native_geometry_destroy(g);
     return MSK_OK;
 }
 
@@ -292,7 +353,17 @@ msk_muscle_set *msk_muscle_set_create(const msk_muscle_set_config *c, msk_error 
     msk_muscle_set *s = calloc(1, sizeof *s);
     if (!s) { msk_error_set(err, "out of memory"); return NULL; }
     s->m = m;
+    s->geometry = c->geometry;
     make_layout(m, &s->L);
+    if (s->geometry != MSK_GEOMETRY_NETWORKS && s->geometry != MSK_GEOMETRY_NATIVE) {
+        msk_error_set(err, "muscle set: unknown geometry source %d", (int)s->geometry);
+        msk_muscle_set_destroy(s);
+        return NULL;
+    }
+    if (s->geometry == MSK_GEOMETRY_NATIVE && check_native(m, err)) {
+        msk_muscle_set_destroy(s);
+        return NULL;
+    }
     s->mus = calloc((size_t)m->nmuscle + 1, sizeof *s->mus);
     s->limits = calloc((size_t)m->ncoord + 1, sizeof *s->limits);
     s->is_mtp = calloc((size_t)m->ncoord + 1, 1);
@@ -310,7 +381,7 @@ msk_muscle_set *msk_muscle_set_create(const msk_muscle_set_config *c, msk_error 
             msk_muscle_set_destroy(s);
             return NULL;
         }
-    if (build_pattern(s) || build_groups(s)) {
+    if (build_pattern(s) || build_parameters(s) || (s->geometry == MSK_GEOMETRY_NETWORKS && build_groups(s))) {
         msk_muscle_set_destroy(s);
         msk_error_set(err, "out of memory");
         return NULL;
@@ -396,6 +467,16 @@ msk_muscle_set_data *msk_muscle_set_data_create(const msk_muscle_set *s)
     d->R = calloc(nm * MSK_MLP_MAX_IN + 1, sizeof *d->R);
     d->point_in = calloc(nm * MSK_MUSCLE_POINT_NIN + 1, sizeof *d->point_in);
     d->point_out = calloc(nm * MSK_MUSCLE_POINT_NOUT + 1, sizeof *d->point_out);
+    if (s->geometry == MSK_GEOMETRY_NATIVE) {
+        const msk_model *m = s->m;
+        d->native = msk_native_geometry_create(m, NULL);
+        d->qn = calloc((size_t)m->ncoord + 1, sizeof *d->qn);
+        if (!d->native || !d->qn) {
+            msk_muscle_set_data_destroy(d);
+            return NULL;
+        }
+        for (int k = 0; k < m->ncoord; k++) d->qn[k] = m->coords[k].default_value;
+    }
     if (!d->factors || !d->lambda || !d->dlambda || !d->dk || !d->buf || !d->all_factors || !d->x_ext ||
         !d->scale_ext || !d->gx ||
         !d->gl || !d->ggrad || !d->gwork || !d->R || !d->point_in || !d->point_out) {
@@ -423,6 +504,8 @@ void msk_muscle_set_data_destroy(msk_muscle_set_data *d)
     free(d->R);
     free(d->point_in);
     free(d->point_out);
+    msk_native_geometry_destroy(d->native);
+    free(d->qn);
     free(d);
 }
 
@@ -465,8 +548,20 @@ static void scalar_lambda(const msk_muscle_set *s, msk_muscle_set_data *d, const
     }
 }
 
+/* The same from the native geometry (its own l(1, 0)), dlambda with it. */
+static void native_lambda(const msk_muscle_set *s, msk_muscle_set_data *d, const double *factors)
+{
+    for (int i = 0; i < s->L.nmuscle; i++) {
+        const set_muscle *mu = &s->mus[i];
+        double dl[MSK_NATIVE_MAX_DIR];
+        d->lambda[i] = msk_native_geometry_lambda(d->native, i, factors, dl);
+        for (int k = 0; k < mu->nfactor; k++) d->dlambda[i * MSK_MLP_MAX_IN + k] = dl[mu->nat[k]];
+    }
+}
+
 /* Brings the cache to at least `need` for these factors; scalar: one
- * network at a time, with derivatives. */
+ * network at a time, with derivatives; the native geometry always with
+ * derivatives. */
 static void update_scaling(const msk_muscle_set *s, msk_muscle_set_data *d, const double *factors, int need,
                            int scalar)
 {
@@ -474,7 +569,8 @@ static void update_scaling(const msk_muscle_set *s, msk_muscle_set_data *d, cons
     size_t nf = 3 * (size_t)m->nbody;
     int same = d->scaling_valid != SCALING_NONE && !memcmp(d->factors, factors, nf * sizeof *factors);
     if (same && d->scaling_valid >= need) return;
-    if (scalar) scalar_lambda(s, d, factors);
+    if (s->geometry == MSK_GEOMETRY_NATIVE) native_lambda(s, d, factors);
+    else if (scalar) scalar_lambda(s, d, factors);
     else group_lambda(s, d, factors, need == SCALING_DERIVATIVES);
     double sum = 0.0;
     for (int b = 1; b < m->nbody; b++) {
@@ -487,7 +583,7 @@ static void update_scaling(const msk_muscle_set *s, msk_muscle_set_data *d, cons
     }
     d->k_mass = sum;
     memcpy(d->factors, factors, nf * sizeof *factors);
-    d->scaling_valid = scalar ? SCALING_DERIVATIVES : need;
+    d->scaling_valid = scalar || s->geometry == MSK_GEOMETRY_NATIVE ? SCALING_DERIVATIVES : need;
 }
 
 void msk_muscle_set_scaling(const msk_muscle_set *s, msk_muscle_set_data *d, const double *factors,
@@ -514,15 +610,10 @@ typedef struct muscle_geometry {
     double dv_dq[MSK_MLP_MAX_IN], dv_ds[MSK_MLP_MAX_IN];
 } muscle_geometry;
 
-/* l_mt, R = -dl/dq and v_mt = -R^T qdot from the network at (s, q); with
- * second derivatives the v_mt derivatives too. */
-static void network_geometry(const set_muscle *mu, const msk_muscle_set_layout *L, const double *x_in, int second,
-                             muscle_geometry *g)
+/* v_mt = -R^T qdot after g's R; with second derivatives its derivatives. */
+static void velocity_geometry(const set_muscle *mu, const msk_muscle_set_layout *L, const double *x_in, int second,
+                              muscle_geometry *g)
 {
-    double x[MSK_MLP_MAX_IN];
-    const double *factors = x_in + L->scale;
-    for (int k = 0; k < mu->nin; k++) x[k] = k < mu->nfactor ? factors[mu->col[k] - L->scale] : x_in[mu->col[k]];
-    g->l = msk_mlp_geometry(mu->net, x, g->R, g->dl_ds, second ? g->dR_dq : NULL, second ? g->dR_ds : NULL);
     const double *qdot = x_in + L->qdot;
     g->v = 0.0;
     for (int j = 0; j < mu->ncm; j++) g->v -= g->R[j] * qdot[mu->coord[j]];
@@ -537,6 +628,45 @@ static void network_geometry(const set_muscle *mu, const msk_muscle_set_layout *
         for (int j = 0; j < mu->ncm; j++) t -= g->dR_ds[j * mu->nfactor + f] * qdot[mu->coord[j]];
         g->dv_ds[f] = t;
     }
+}
+
+/* l_mt, R = -dl/dq and v_mt = -R^T qdot from the network at (s, q); with
+ * second derivatives the v_mt derivatives too. */
+static void network_geometry(const set_muscle *mu, const msk_muscle_set_layout *L, const double *x_in, int second,
+                             muscle_geometry *g)
+{
+    double x[MSK_MLP_MAX_IN];
+    const double *factors = x_in + L->scale;
+    for (int k = 0; k < mu->nin; k++) x[k] = k < mu->nfactor ? factors[mu->col[k] - L->scale] : x_in[mu->col[k]];
+    g->l = msk_mlp_geometry(mu->net, x, g->R, g->dl_ds, second ? g->dR_dq : NULL, second ? g->dR_ds : NULL);
+    velocity_geometry(mu, L, x_in, second, g);
+}
+
+/* The same from the native geometry of muscle i: the muscle's coordinates
+ * from x, the others at their defaults (d->qn), the factors of d's
+ * all_factors (begin_eval); its factors compacted to the set's inputs. */
+static void native_geometry(const msk_muscle_set *s, msk_muscle_set_data *d, int i, const double *x_in, int second,
+                            muscle_geometry *g)
+{
+    const set_muscle *mu = &s->mus[i];
+    double dl[MSK_NATIVE_MAX_DIR], dRf[MSK_NATIVE_MAX_COORD * MSK_NATIVE_MAX_DIR];
+    int nc, nf;
+    msk_native_geometry_sizes(d->native, i, &nc, &nf);
+    for (int k = 0; k < mu->ncm; k++) d->qn[mu->coord[k]] = x_in[s->L.q + mu->coord[k]];
+    g->l = msk_native_geometry_eval(d->native, i, d->all_factors, d->qn, g->R, second ? dl : NULL,
+                                    second ? g->dR_dq : NULL, second ? dRf : NULL);
+    for (int k = 0; k < mu->ncm; k++) d->qn[mu->coord[k]] = s->m->coords[mu->coord[k]].default_value;
+    for (int f = 0; second && f < mu->nfactor; f++) g->dl_ds[f] = dl[mu->nat[f]];
+    for (int j = 0; second && j < nc; j++)
+        for (int f = 0; f < mu->nfactor; f++) g->dR_ds[j * mu->nfactor + f] = dRf[j * nf + mu->nat[f]];
+    velocity_geometry(mu, &s->L, x_in, second, g);
+}
+
+static void muscle_geometry_of(const msk_muscle_set *s, msk_muscle_set_data *d, int i, const double *x, int second,
+                               muscle_geometry *g)
+{
+    if (s->geometry == MSK_GEOMETRY_NATIVE) native_geometry(s, d, i, x, second, g);
+    else network_geometry(&s->mus[i], &s->L, x, second, g);
 }
 
 /* Row buffer += c * d(local input li)/d(global inputs). */
@@ -602,7 +732,7 @@ static void one_muscle(const msk_muscle_set *s, msk_muscle_set_data *d, int i, c
     const msk_muscle_set_layout *L = &s->L;
     const set_muscle *mu = &s->mus[i];
     muscle_geometry g;
-    network_geometry(mu, L, x, with_jac, &g);
+    muscle_geometry_of(s, d, i, x, with_jac, &g);
     double in[MSK_MUSCLE_POINT_NIN] = {x[L->activation + i], x[L->tendon_force + i], x[L->tendon_force_rate + i],
                                        x[L->volume + i], g.l, g.v, d->lambda[i], d->k_mass};
     double o[MSK_MUSCLE_POINT_NOUT], J[MSK_MUSCLE_POINT_NOUT * MSK_MUSCLE_POINT_NIN];
@@ -703,11 +833,25 @@ static void group_geometry(const msk_muscle_set *s, msk_muscle_set_data *d, cons
 /* All outputs without the Jacobian: the networks by groups, the muscle
  * equations in one vectorised loop over the muscles (muscle_point_vector.c),
  * then the sums in muscle order as the scalar path makes them. */
+/* The same inputs from the native geometry, one muscle at a time. */
+static void native_values_geometry(const msk_muscle_set *s, msk_muscle_set_data *d, const double *x)
+{
+    int nm = s->L.nmuscle;
+    for (int i = 0; i < nm; i++) {
+        muscle_geometry g;
+        native_geometry(s, d, i, x, 0, &g);
+        memcpy(d->R + (size_t)i * MSK_MLP_MAX_IN, g.R, sizeof *g.R * (size_t)s->mus[i].ncm);
+        d->point_in[(size_t)MSK_MP_LENGTH * nm + i] = g.l;
+        d->point_in[(size_t)MSK_MP_VELOCITY * nm + i] = g.v;
+    }
+}
+
 static void eval_values(const msk_muscle_set *s, msk_muscle_set_data *d, const double *x, double *out)
 {
     const msk_muscle_set_layout *L = &s->L;
     int nm = L->nmuscle;
-    group_geometry(s, d, x);
+    if (s->geometry == MSK_GEOMETRY_NATIVE) native_values_geometry(s, d, x);
+    else group_geometry(s, d, x);
     /* a, fT, dfT/dt, c_m are consecutive input blocks in both layouts */
     memcpy(d->point_in, x + L->activation, sizeof *x * 4 * (size_t)nm);
     memcpy(d->point_in + (size_t)MSK_MP_LAMBDA * nm, d->lambda, sizeof *x * (size_t)nm);

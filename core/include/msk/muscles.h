@@ -25,7 +25,8 @@
  *
  * The set (msk_muscle_set): every muscle of a model with its vetted network
  * (l_mt and R = -dl_mt/dq from one evaluation, v_mt = -R^T qdot; inputs in
- * the order the network was trained on), lambda = l_mt(s, 0) / l_mt(1, 0)
+ * the order the network was trained on) or, with MSK_GEOMETRY_NATIVE, the
+ * scaled model's exact geometry (msk/native_geometry.h), lambda = l_mt(s, 0) / l_mt(1, 0)
  * from the same network, k_mass = sum m0 sx sy sz / sum m0, and the joint
  * torques of spec 5: per coordinate the muscle torque sum R F_T, the passive
  * torque (joint-limit torque with its 0.1 damping where the table has the
@@ -79,6 +80,20 @@ void msk_muscle_point(const msk_muscle_point_params *p, const double *in, double
                       msk_muscle_point_terms *terms);
 
 /* ---- all muscles of a model ----------------------------------------------- */
+/* Where the set's l_mt, R = -dl_mt/dq and their derivatives come from. */
+typedef enum msk_geometry_source {
+    MSK_GEOMETRY_NETWORKS = 0,  /* the vetted networks (nets, sources)         */
+    /* The scaled model's exact geometry from the generic model
+       (msk/native_geometry.h: exact first and second derivatives, no
+       networks; issue 16). Inputs per muscle: the factors of its bodies
+       (m->muscle_bodies, ground left out) and its coordinates
+       (m->muscle_coords); the model's other coordinates are held at their
+       default values, as the networks were sampled, so that l_mt depends
+       on the declared inputs only. lambda = l_mt(s, 0) / l_mt(1, 0) of the
+       same geometry. nets and sources are not read (may be NULL). */
+    MSK_GEOMETRY_NATIVE
+} msk_geometry_source;
+
 typedef struct msk_muscle_set_config {
     const msk_model *model;              /* generic model (kept by pointer)  */
     const msk_mlp *const *nets;          /* nmuscle networks, none NULL      */
@@ -88,6 +103,7 @@ typedef struct msk_muscle_set_config {
     const double *sigma, *slow_twitch;   /* nmuscle (Pa, 0..1)               */
     const msk_passive_limit *limits;     /* ncoord (line 0: no limit torque) */
     msk_gait gait;                       /* the mtp spring-damper            */
+    msk_geometry_source geometry;        /* 0: the networks                  */
 } msk_muscle_set_config;
 
 typedef struct msk_muscle_set msk_muscle_set;

@@ -157,6 +157,7 @@ static pid_t start_case(const table1_args *a, const table1_case *c, const char *
     pid_t pid = fork();
     if (pid != 0) return pid;
     if (!freopen(log, "a", stderr) || !freopen("/dev/null", "w", stdout)) _exit(1);
+    setvbuf(stderr, NULL, _IOLBF, 0); /* a file is fully buffered: progress lines as they come */
     msk_error err;
     int st = run_case(a, c, published, &err);
     if (st) fprintf(stderr, "optimizer table1: %s: %s\n", c->name, err.message);

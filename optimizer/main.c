@@ -30,7 +30,7 @@ enum {
     OPT_MODEL, OPT_WEIGHTS, OPT_SCALES, OPT_VOLUMES, OPT_OUT, OPT_POSES, OPT_MUSCLE_PARAMETERS,
     OPT_INPUT, OPT_CONTACT, OPT_SHAPE, OPT_JACOBIAN, OPT_SPHERES, OPT_GAIT, OPT_JOINT_LIMITS,
     OPT_TASK, OPT_MESH, OPT_GUESS, OPT_THREADS, OPT_MAX_ITER, OPT_JOBS, OPT_RESUME, OPT_ALSO_PUBLISHED, OPT_EVALUATE,
-    OPT_PROTOCOL,
+    OPT_PROTOCOL, OPT_GEOMETRY,
     OPT_PAPER, OPT_ALLOW_EXTRAPOLATION, /* flags */
     NOPT
 };
@@ -40,7 +40,7 @@ static const char *const option_names[NOPT] = {
     "--model", "--weights", "--scales", "--volumes", "--out", "--poses", "--muscle-parameters",
     "--input", "--contact", "--shape", "--jacobian", "--spheres", "--gait", "--joint-limits",
     "--task", "--mesh", "--guess", "--threads", "--max-iter", "--jobs", "--resume", "--also-published-factors",
-    "--evaluate", "--protocol",
+    "--evaluate", "--protocol", "--geometry",
     "--paper", "--allow-extrapolation",
 };
 
@@ -97,7 +97,7 @@ static int run_predict(const char *const *opt, msk_error *err)
     msk_model *g = msk_osim_read(opt[OPT_MODEL], err);
     if (!g) return MSK_EXIT_ERROR;
     predict_run_args a = {{PREDICT_SPRINT, 50, opt[OPT_MODEL], opt[OPT_WEIGHTS], shared_dir(), opt[OPT_GUESS], NULL,
-                           NULL, 0, 0, 0.0, 0},
+                           NULL, 0, 0, 0.0, 0, 0},
                           opt[OPT_OUT], 0, opt[OPT_RESUME] != NULL, opt[OPT_EVALUATE] != NULL};
     double *factors = NULL, *c_m = NULL, v;
     int status = MSK_EXIT_ERROR;
@@ -111,6 +111,11 @@ static int run_predict(const char *const *opt, msk_error *err)
         goto done;
     }
     a.cfg.shape_free = opt[OPT_SHAPE] != NULL;
+    if (opt[OPT_GEOMETRY] && strcmp(opt[OPT_GEOMETRY], "networks") && strcmp(opt[OPT_GEOMETRY], "native")) {
+        msk_error_set(err, "--geometry: '%s' is not networks or native", opt[OPT_GEOMETRY]);
+        goto done;
+    }
+    a.cfg.native_geometry = opt[OPT_GEOMETRY] && !strcmp(opt[OPT_GEOMETRY], "native");
     if (opt[OPT_MESH] && (status = msk_cli_count("optimizer predict", "--mesh", opt[OPT_MESH], 1, 1000, &v))) goto done;
     if (opt[OPT_MESH]) a.cfg.mesh = (int)v;
     if (opt[OPT_THREADS] && (status = msk_cli_count("optimizer predict", "--threads", opt[OPT_THREADS], 1, 1024, &v)))
@@ -178,9 +183,10 @@ static const msk_cli_command commands[] = {
     {"predict",
      "--task sprint|marathon --model M.osim --weights weights/NAME/ [--scales S.tsv] [--volumes V.tsv|free] "
      "[--shape free] [--mesh 50] [--guess MOTION.mot|SOLUTION] [--threads N] [--max-iter K] [--resume] [--evaluate] "
-     "--out reports/NAME/predict/CASE/",
+     "[--geometry networks|native] --out reports/NAME/predict/CASE/",
      BIT(OPT_TASK) | BIT(OPT_MODEL) | BIT(OPT_WEIGHTS) | BIT(OPT_SCALES) | BIT(OPT_VOLUMES) | BIT(OPT_SHAPE) | BIT(OPT_MESH) |
-         BIT(OPT_GUESS) | BIT(OPT_THREADS) | BIT(OPT_MAX_ITER) | BIT(OPT_RESUME) | BIT(OPT_EVALUATE) | BIT(OPT_OUT),
+         BIT(OPT_GUESS) | BIT(OPT_THREADS) | BIT(OPT_MAX_ITER) | BIT(OPT_RESUME) | BIT(OPT_EVALUATE) | BIT(OPT_GEOMETRY) |
+         BIT(OPT_OUT),
      BIT(OPT_TASK) | BIT(OPT_MODEL) | BIT(OPT_WEIGHTS) | BIT(OPT_OUT), run_predict},
     {"table1",
      "--model M.osim --weights weights/NAME/ [--mesh 50] [--jobs 2] [--max-iter K] [--also-published-factors] "

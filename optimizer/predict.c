@@ -259,9 +259,14 @@ static int load_models(predict_problem *p, msk_error *err)
     msk_contact_gait gait = c->task == PREDICT_SPRINT ? MSK_CONTACT_SPRINT : MSK_CONTACT_RUNNING;
     if (!(p->contact = msk_contact_read(m, path, gait, err))) return MSK_FAIL;
     if (!(p->sk = msk_skeleton_create(m, MSK_SHAPE_PAPER, p->contact, err))) return MSK_FAIL;
-    msk_muscle_set_config mc = {m, (const msk_mlp *const *)p->nets.net, (const int *const *)p->nets.source, p->sigma,
-                                p->slow, p->limits,
-                                c->task == PREDICT_SPRINT ? MSK_GAIT_SPRINT : MSK_GAIT_MARATHON};
+    msk_muscle_set_config mc = {.model = m,
+                                .nets = (const msk_mlp *const *)p->nets.net,
+                                .sources = (const int *const *)p->nets.source,
+                                .sigma = p->sigma,
+                                .slow_twitch = p->slow,
+                                .limits = p->limits,
+                                .gait = c->task == PREDICT_SPRINT ? MSK_GAIT_SPRINT : MSK_GAIT_MARATHON,
+                                .geometry = c->native_geometry ? MSK_GEOMETRY_NATIVE : MSK_GEOMETRY_NETWORKS};
     if (!(p->ms = msk_muscle_set_create(&mc, err))) return MSK_FAIL;
     msk_skeleton_get_layout(p->sk, &p->SL);
     msk_muscle_set_get_layout(p->ms, &p->ML);

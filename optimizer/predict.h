@@ -55,6 +55,10 @@ typedef struct predict_config {
        left twin) as variables at every collocation point, tied, with the
        total volume sum k_mass c_m V0 / sum V0 in [0.95, 1.05] */
     int volume_free;
+    /* issue 16's surrogate check: the scaled model's exact geometry
+       (msk/native_geometry.h) in place of the networks; the q bounds stay
+       the networks' (the same problem, another geometry) */
+    int native_geometry;
 } predict_config;
 
 #define PREDICT_NSTATE_MAX 256

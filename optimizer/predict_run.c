@@ -109,8 +109,10 @@ static int write_summary(const char *path, const predict_run_args *a, const pred
     FILE *f;
     msk_atomic_file *af = msk_atomic_open(path, &f, err);
     if (!af) return MSK_FAIL;
-    fprintf(f, "{\n  \"task\": \"%s\",\n  \"mesh\": %d,\n  \"status\": \"%s\",\n  \"iterations\": %d,\n",
-            a->cfg.task == PREDICT_SPRINT ? "sprint" : "marathon", a->cfg.mesh, status_name(r->status), r->iterations);
+    fprintf(f, "{\n  \"task\": \"%s\",\n  \"mesh\": %d,\n  \"geometry\": \"%s\",\n  \"status\": \"%s\",\n"
+               "  \"iterations\": %d,\n",
+            a->cfg.task == PREDICT_SPRINT ? "sprint" : "marathon", a->cfg.mesh,
+            a->cfg.native_geometry ? "native" : "networks", status_name(r->status), r->iterations);
     fprintf(f, "  \"wall_seconds\": %.3f,\n  \"ipopt_seconds\": %.3f,\n", wall, r->seconds);
     fprintf(f, "  \"speed\": %.6f,\n  \"final_time\": %.6f,\n  \"step_length\": %.6f,\n  \"step_frequency\": %.6f,\n",
             s->speed, s->tf, s->step_length, s->frequency);

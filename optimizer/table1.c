@@ -123,7 +123,7 @@ static int run_case(const table1_args *a, const table1_case *c, const char *publ
     if (!g) return MSK_FAIL;
     double *factors = NULL, *c_m = NULL;
     predict_run_args r = {{c->task, a->mesh, a->model_path, a->weights_dir, a->shared_dir, NULL, NULL, NULL, 1,
-                           c->shape_free, 0.0, c->volume_free},
+                           c->shape_free, 0.0, c->volume_free, 0},
                           dir, a->max_iter, 1, 0};
     int status = MSK_OK;
     if (c->depends >= 0) {

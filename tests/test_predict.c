@@ -1,8 +1,9 @@
 /* test_predict - the predictive simulation's NLP (optimizer/predict.h) on a
  * small mesh: every constraint Jacobian entry and the objective gradient
  * against central differences (nlp_check_jacobian), for the sprint and the
- * marathon, fixed and free shape and free volumes (spec 6.6), at the initial
- * guess and at a perturbed point. */
+ * marathon, fixed and free shape and free volumes (spec 6.6), and free shape
+ * with the native geometry in place of the networks, at the initial guess
+ * and at a perturbed point. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -16,12 +17,12 @@
 #define MSK_WEIGHTS_DEFAULT "weights/Hamner_modified"
 #endif
 
-static void check_task(predict_task task, int shape_free, int volume_free, const char *name)
+static void check_task(predict_task task, int shape_free, int volume_free, int native, const char *name)
 {
     char model[4096];
     test_shared_path(model, sizeof model, "models/Hamner_modified.osim");
     predict_config c = {task, 2, model, getenv("MSK_WEIGHTS") ? getenv("MSK_WEIGHTS") : MSK_WEIGHTS_DEFAULT,
-                        test_shared_dir(), NULL, NULL, NULL, 1, shape_free, 0, volume_free};
+                        test_shared_dir(), NULL, NULL, NULL, 1, shape_free, 0, volume_free, native};
     msk_error err;
     predict_problem *p = predict_create(&c, &err);
     if (!p) {
@@ -53,10 +54,11 @@ static void check_task(predict_task task, int shape_free, int volume_free, const
 
 int main(void)
 {
-    check_task(PREDICT_SPRINT, 0, 0, "sprint");
-    check_task(PREDICT_MARATHON, 0, 0, "marathon");
-    check_task(PREDICT_SPRINT, 1, 0, "sprint, free shape (12 factors, ties, height, BMI)");
-    check_task(PREDICT_MARATHON, 1, 0, "marathon, free shape");
-    check_task(PREDICT_SPRINT, 0, 1, "sprint, free volumes (46 pairs, ties, total volume)");
+    check_task(PREDICT_SPRINT, 0, 0, 0, "sprint");
+    check_task(PREDICT_MARATHON, 0, 0, 0, "marathon");
+    check_task(PREDICT_SPRINT, 1, 0, 0, "sprint, free shape (12 factors, ties, height, BMI)");
+    check_task(PREDICT_MARATHON, 1, 0, 0, "marathon, free shape");
+    check_task(PREDICT_SPRINT, 0, 1, 0, "sprint, free volumes (46 pairs, ties, total volume)");
+    check_task(PREDICT_MARATHON, 1, 0, 1, "marathon, free shape, native geometry (issue 16's surrogate check)");
     return check_report("test_predict");
 }

@@ -206,6 +206,23 @@ static void add_option_list(IpoptProblem ip, const char *list)
     }
 }
 
+/* A start from a saved iterate (x only): Ipopt's least-squares constraint
+   multipliers as always, bound multipliers mu / slack at barrier parameter
+   mu (a fresh start's unit multipliers and mu 0.1 throw a converged point
+   far off), and variables and slacks at least 1e-9 inside their bounds:
+   Ipopt 3.11.9's mu-based initialisation dereferences multipliers that do
+   not exist yet where a slack is below its safe minimum (a segfault in
+   CalculateSafeSlack, seen from an iterate with bounds active). */
+static void warm_options(IpoptProblem ip, double mu)
+{
+    AddIpoptNumOption(ip, "mu_init", mu);
+    AddIpoptStrOption(ip, "bound_mult_init_method", "mu-based");
+    AddIpoptNumOption(ip, "bound_push", 1e-9);
+    AddIpoptNumOption(ip, "bound_frac", 1e-9);
+    AddIpoptNumOption(ip, "slack_bound_push", 1e-9);
+    AddIpoptNumOption(ip, "slack_bound_frac", 1e-9);
+}
+
 int nlp_solve(const nlp *p, const nlp_options *o, double *x, nlp_result *r, msk_error *err)
 {
     nlp_options def = {0};
@@ -226,6 +243,7 @@ int nlp_solve(const nlp *p, const nlp_options *o, double *x, nlp_result *r, msk_
     AddIpoptNumOption(ip, "tol", o->tol > 0 ? o->tol : 1e-8);
     if (o->constr_viol_tol > 0) AddIpoptNumOption(ip, "constr_viol_tol", o->constr_viol_tol);
     add_option_list(ip, o->ipopt_options);
+    if (o->warm_mu > 0) warm_options(ip, o->warm_mu);
     add_option_list(ip, getenv("MSK_IPOPT_OPTIONS"));
     SetIntermediateCallback(ip, cb_iter);
     memcpy(x, p->x0, sizeof *x * (size_t)p->nx);

@@ -67,6 +67,11 @@ typedef struct nlp_options {
     const char *ipopt_options;
     nlp_iter_fn iterate;         /* NULL: none                              */
     void *iterate_user;
+    /* > 0: x0 is a saved iterate (only x: Ipopt 3.11 reports no multipliers
+       during a solve); Ipopt starts at barrier parameter warm_mu with bound
+       multipliers warm_mu / slack instead of a fresh start's mu 0.1 and
+       unit multipliers (nlp.c warm_options) */
+    double warm_mu;
 } nlp_options;
 
 typedef struct nlp_result {

@@ -175,11 +175,12 @@ int predict_run(const predict_run_args *a, msk_error *err)
     snprintf(solution_path, sizeof solution_path, "%s/solution.bin", a->out_dir);
     snprintf(summary_path, sizeof summary_path, "%s/summary.json", a->out_dir);
     nlp *np = &p->nlp;
-    int status = MSK_OK;
+    int status = MSK_OK, warm = guess_bin[0] != 0;
     if (a->resume) {
         int got = read_vector(iterate_path, p, np->x0, err);
         if (got < 0) status = MSK_FAIL;
         else if (got) fprintf(stderr, "optimizer predict: resuming from %s\n", iterate_path);
+        warm |= got > 0;
     }
     const predict_layout *L = &p->L;
     if (status == MSK_OK)
@@ -191,11 +192,18 @@ int predict_run(const predict_run_args *a, msk_error *err)
        Hessian's low-rank solves), Ipopt raises it to 0.1 for the rest of the
        solve (sqrt steps), and each factorisation then costs 1.7x as much
        (measured, README); a stalled refinement below 1e-5 is accepted
-       instead, above it the system is treated as singular, as Ipopt does. */
+       instead, above it the system is treated as singular, as Ipopt does.
+       From a saved iterate or solution (only x is kept: Ipopt 3.11 gives
+       no multipliers during a solve) a fresh start's barrier parameter 0.1
+       and unit bound multipliers pushed a nearly converged marathon from
+       objective 1380 to 40000 within ten iterations; a warm start at mu
+       1e-4 with multipliers mu / slack (nlp.h) starts it near where it
+       stopped (README). */
     nlp_options o = {.tol = 1e-3, .constr_viol_tol = 1e-5, .max_iter = a->max_iter > 0 ? a->max_iter : 100000,
                      .print_level = 0, .bfgs = 1,
                      .ipopt_options = "bound_push=1e-32,bound_frac=1e-32,slack_bound_push=1e-32,"
                                       "slack_bound_frac=1e-32,mumps_pivtolmax=1e-6",
+                     .warm_mu = warm ? 1e-4 : 0.0,
                      .iterate = on_iteration, .iterate_user = &g};
     double *x = malloc(sizeof(double) * np->nx);
     nlp_result r = {0};

@@ -15,6 +15,7 @@
 #include "mlp_group.h"
 #include "msk/muscle.h"
 #include "msk/muscles.h"
+#include "msk/muscle_scaling.h"
 #include "msk/native_geometry.h"
 #include "muscle_point_internal.h"
 #include "muscle_set_internal.h"
@@ -72,7 +73,6 @@ struct msk_muscle_set {
     msk_passive_limit *limits;
     msk_passive_spring mtp;
     unsigned char *is_mtp;        /* ncoord                                  */
-    double mass0;                 /* sum of the generic segment masses       */
     int *rows, *cols;             /* pattern                                 */
     int *row_adr;                 /* noutput + 1: entries of each row        */
 };
@@ -375,7 +375,6 @@ msk_muscle_set *msk_muscle_set_create(const msk_muscle_set_config *c, msk_error 
     memcpy(s->limits, c->limits, sizeof *s->limits * (size_t)m->ncoord);
     s->mtp = msk_passive_mtp_spring(c->gait);
     for (int k = 0; k < m->ncoord; k++) s->is_mtp[k] = (unsigned char)msk_passive_is_mtp(MSK_NAME(m, m->coords[k].name));
-    s->mass0 = msk_model_total_mass(m);
     for (int i = 0; i < m->nmuscle; i++)
         if (setup_muscle(s, c, i, err)) {
             msk_muscle_set_destroy(s);
@@ -572,16 +571,7 @@ static void update_scaling(const msk_muscle_set *s, msk_muscle_set_data *d, cons
     if (s->geometry == MSK_GEOMETRY_NATIVE) native_lambda(s, d, factors);
     else if (scalar) scalar_lambda(s, d, factors);
     else group_lambda(s, d, factors, need == SCALING_DERIVATIVES);
-    double sum = 0.0;
-    for (int b = 1; b < m->nbody; b++) {
-        const double *f = factors + 3 * b;
-        double m0 = m->bodies[b].mass / s->mass0;
-        sum += m0 * f[0] * f[1] * f[2];
-        d->dk[3 * (b - 1)] = m0 * f[1] * f[2];
-        d->dk[3 * (b - 1) + 1] = m0 * f[0] * f[2];
-        d->dk[3 * (b - 1) + 2] = m0 * f[0] * f[1];
-    }
-    d->k_mass = sum;
+    d->k_mass = msk_muscle_k_mass(m, factors, d->dk);
     memcpy(d->factors, factors, nf * sizeof *factors);
     d->scaling_valid = scalar || s->geometry == MSK_GEOMETRY_NATIVE ? SCALING_DERIVATIVES : need;
 }

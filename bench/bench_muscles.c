@@ -66,7 +66,7 @@ int main(int argc, char **argv)
         return 1;
     }
     msk_muscle_set_config c = {m, (const msk_mlp *const *)nets.net, (const int *const *)nets.source, sigma, slow,
-                               limits, MSK_GAIT_SPRINT};
+                               limits, MSK_GAIT_SPRINT, MSK_GEOMETRY_NETWORKS};
     msk_muscle_set *set = msk_muscle_set_create(&c, &err);
     if (!set) {
         fprintf(stderr, "bench_muscles: %s\n", err.message);

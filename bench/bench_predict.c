@@ -23,7 +23,7 @@ int main(int argc, char **argv)
     snprintf(model, sizeof model, "%s/models/Hamner_modified.osim", shared);
     printf("predictive sprint, mesh %d; best of 5\nthreads\tjacobian_ms\tvalues_ms\tauthors_jacobian_ms\n", mesh);
     for (int threads = 1; threads <= 2; threads++) {
-        predict_config c = {PREDICT_SPRINT, mesh, model, weights, shared, NULL, NULL, NULL, threads, 0, 0.0, 0};
+        predict_config c = {PREDICT_SPRINT, mesh, model, weights, shared, NULL, NULL, NULL, threads, 0, 0.0, 0, 0};
         msk_error err;
         predict_problem *p = predict_create(&c, &err);
         if (!p) {

@@ -86,7 +86,7 @@ static int command_setup(const muscles_command_args *a, command_state *s, msk_er
         msk_passive_read_limits(a->joint_limits, m, s->limits, err))
         return MSK_FAIL;
     msk_muscle_set_config c = {m, (const msk_mlp *const *)s->nets.net, (const int *const *)s->nets.source,
-                               s->sigma, s->slow_twitch, s->limits, gait};
+                               s->sigma, s->slow_twitch, s->limits, gait, MSK_GEOMETRY_NETWORKS};
     if (!(s->set = msk_muscle_set_create(&c, err))) return MSK_FAIL;
     if (!(s->table = msk_tsv_read(a->input, err))) return MSK_FAIL;
     msk_muscle_set_layout L;

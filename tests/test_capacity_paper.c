@@ -133,7 +133,7 @@ static void test_scaling(const msk_model *g, cap_networks *nets, const double *s
     msk_passive_limit *limits = calloc((size_t)g->ncoord, sizeof *limits);
     CHECK(msk_passive_read_limits(limits_path, g, limits, &err) == MSK_OK);
     msk_muscle_set_config c = {g, (const msk_mlp *const *)nets->net, (const int *const *)nets->source, sigma, slow,
-                               limits, MSK_GAIT_SPRINT};
+                               limits, MSK_GAIT_SPRINT, MSK_GEOMETRY_NETWORKS};
     msk_muscle_set *s = msk_muscle_set_create(&c, &err);
     CHECK(s != NULL);
     if (!s) {

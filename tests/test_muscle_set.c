@@ -57,7 +57,7 @@ static void setup(fixture *f, const char *model_path)
     test_shared_path(path, sizeof path, "reference/joint_limit_torques.tsv");
     ok = ok && msk_passive_read_limits(path, f->m, f->limits, &err) == MSK_OK;
     msk_muscle_set_config c = {f->m, (const msk_mlp *const *)f->nets.net, (const int *const *)f->nets.source,
-                               f->sigma, f->slow, f->limits, MSK_GAIT_SPRINT};
+                               f->sigma, f->slow, f->limits, MSK_GAIT_SPRINT, MSK_GEOMETRY_NETWORKS};
     ok = ok && (f->set = msk_muscle_set_create(&c, &err)) != NULL;
     if (!ok) {
         fprintf(stderr, "FAIL: %s\n", err.message);

@@ -107,7 +107,7 @@ int main(void)
     char model[4096];
     test_shared_path(model, sizeof model, "models/Hamner_modified.osim");
     predict_config c = {PREDICT_SPRINT, 4, model, getenv("MSK_WEIGHTS") ? getenv("MSK_WEIGHTS") : MSK_WEIGHTS_DEFAULT,
-                        test_shared_dir(), NULL, NULL, NULL, 1, 0, 0.0, 0};
+                        test_shared_dir(), NULL, NULL, NULL, 1, 0, 0.0, 0, 0};
     msk_error err;
     double t0 = seconds();
     predict_problem *p = predict_create(&c, &err);

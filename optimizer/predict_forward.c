@@ -11,6 +11,7 @@
 #include "msk/io.h"
 #include "msk/json.h"
 #include "msk/mlp.h"
+#include "msk/plot.h"
 #include "predict_forward.h"
 #include "predict_internal.h"
 
@@ -875,7 +876,45 @@ int predict_forward_write_json(const predict_forward_result *r, const predict_pr
     return ferror(f) ? MSK_FAIL : MSK_OK;
 }
 
-int predict_forward_report(predict_problem *p, const double *x, const char *out_dir, FILE *log, msk_error *err)
+/* Hip, knee and ankle (right) forward (solid) beside the collocation
+ * trajectory (dashed) over the half cycle, in degrees. */
+static int forward_angles_plot(const predict_forward_result *r, const predict_problem *p, const char *out_dir,
+                               msk_error *err)
+{
+    static const char *const names[3] = {"hip_flexion_r", "knee_angle_r", "ankle_angle_r"};
+    int n = r->nnode;
+    double *buf = malloc(sizeof(double) * (size_t)n * 7);
+    if (!buf) return msk_error_set(err, "out of memory");
+    double *pct = buf;
+    for (int k = 0; k < n; k++) pct[k] = 100.0 * r->t[k] / r->tf;
+    msk_plot_series s[6];
+    char labels[6][64];
+    int ns = 0;
+    for (int j = 0; j < 3; j++) {
+        int c = msk_model_coordinate(p->model, names[j]);
+        if (c < 0) continue;
+        double *fwd = buf + (size_t)n * (1 + ns), *col = fwd + n; /* after pct, two series per angle */
+        for (int k = 0; k < n; k++) {
+            fwd[k] = r->y_fwd[(size_t)k * r->nstate + c] * RAD2DEG;
+            col[k] = r->y_col[(size_t)k * r->nstate + c] * RAD2DEG;
+        }
+        snprintf(labels[ns], sizeof labels[ns], "%s forward", names[j]);
+        s[ns] = (msk_plot_series){labels[ns], n, pct, fwd, 0};
+        ns++;
+        snprintf(labels[ns], sizeof labels[ns], "%s collocation", names[j]);
+        s[ns] = (msk_plot_series){labels[ns], n, pct, col, 1};
+        ns++;
+    }
+    char png[4200];
+    snprintf(png, sizeof png, "%s/forward_angles.png", out_dir);
+    int st = msk_plot_lines(png, "forward simulation (solid) against the collocation trajectory (dashed)",
+                            "half gait cycle (%)", "angle (deg)", ns, s, err);
+    free(buf);
+    return st;
+}
+
+int predict_forward_report(predict_problem *p, const double *x, const char *out_dir, FILE *log, char *summary,
+                           size_t size, msk_error *err)
 {
     predict_forward_result r;
     if (predict_forward_check(p, x, &r, err)) return MSK_FAIL;
@@ -889,24 +928,26 @@ int predict_forward_report(predict_problem *p, const double *x, const char *out_
         status = msk_error_set(err, "%s: write error", path);
     } else if (a)
         status = msk_atomic_commit(a, err);
-    if (log) {
-        const msk_model *mo = p->model;
-        double rot = 0, tr = 0;
-        for (int c = 0; c < r.nq; c++) {
-            if (is_translation(mo, c)) tr = fmax(tr, r.q_drift[c]);
-            else rot = fmax(rot, r.q_drift[c]);
-        }
-        fprintf(log, "optimizer predict: forward check (CVODES from node 0 under the solution's controls): %s at %.4f of "
-                     "%.4f s; largest drift %.3g deg, %.3g mm; ",
-                r.completed ? "integrated" : "stopped", r.t_reached, r.tf, rot * RAD2DEG, tr * 1000);
-        if (r.first_exceeded >= 0)
-            fprintf(log, "%s exceeds %g deg / %g mm at %.4f s", MSK_NAME(mo, mo->coords[r.first_exceeded].name),
-                    r.opt.threshold_rotation * RAD2DEG, r.opt.threshold_translation * 1000, r.t_consistent);
-        else
-            fprintf(log, "within %g deg / %g mm throughout", r.opt.threshold_rotation * RAD2DEG,
-                    r.opt.threshold_translation * 1000);
-        fprintf(log, "; %ld steps, %.1f s -> %s\n", r.stats.steps, r.seconds, path);
+    if (status == MSK_OK) status = forward_angles_plot(&r, p, out_dir, err);
+    const msk_model *mo = p->model;
+    double rot = 0, tr = 0;
+    for (int c = 0; c < r.nq; c++) {
+        if (is_translation(mo, c)) tr = fmax(tr, r.q_drift[c]);
+        else rot = fmax(rot, r.q_drift[c]);
     }
+    char line[1024], tail[256];
+    if (r.first_exceeded >= 0)
+        snprintf(tail, sizeof tail, "%s exceeds %g deg / %g mm at %.4f s", MSK_NAME(mo, mo->coords[r.first_exceeded].name),
+                 r.opt.threshold_rotation * RAD2DEG, r.opt.threshold_translation * 1000, r.t_consistent);
+    else
+        snprintf(tail, sizeof tail, "within %g deg / %g mm throughout", r.opt.threshold_rotation * RAD2DEG,
+                 r.opt.threshold_translation * 1000);
+    snprintf(line, sizeof line, "forward check (CVODES from node 0 under the solution's controls): %s at %.4f of "
+                                "%.4f s; largest drift %.3g deg, %.3g mm; %s; %ld steps, %.1f s",
+             r.completed ? "integrated" : "stopped", r.t_reached, r.tf, rot * RAD2DEG, tr * 1000, tail, r.stats.steps,
+             r.seconds);
+    if (summary && size) snprintf(summary, size, "%s", line);
+    if (log) fprintf(log, "optimizer predict: %s -> %s\n", line, path);
     predict_forward_result_free(&r);
     return status;
 }

@@ -114,7 +114,7 @@ static int metabolic_plot(predict_problem *p, const char *dir, msk_error *err)
 }
 
 int predict_write_report(predict_problem *p, const double *x, const predict_summary *s, const char *status,
-                         const char *out_dir, msk_error *err)
+                         const char *forward, const char *out_dir, msk_error *err)
 {
     double *guess = malloc(sizeof(double) * p->L.nx);
     char *imgs = calloc(8192, 1);
@@ -150,7 +150,11 @@ int predict_write_report(predict_problem *p, const double *x, const predict_summ
             fprintf(f, "<tr><td>marathon energy</td><td>%.0f kcal (%.0f muscles)</td></tr>\n", s->kcal, s->kcal_muscle);
             fprintf(f, "<tr><td>objective</td><td>%.8g</td></tr>\n</table>\n", s->objective);
             fprintf(f, "%s<img src=\"grf.png\" alt=\"GRF\">\n<img src=\"activations.png\" alt=\"activations\">\n"
-                       "<img src=\"metabolic_power.png\" alt=\"metabolic power\">\n</body></html>\n", imgs);
+                       "<img src=\"metabolic_power.png\" alt=\"metabolic power\">\n", imgs);
+            if (forward)
+                fprintf(f, "<h2>Forward-simulation check</h2>\n<p>%s (per coordinate: forward.json).</p>\n"
+                           "<img src=\"forward_angles.png\" alt=\"forward check\">\n", forward);
+            fprintf(f, "</body></html>\n");
             st = msk_atomic_commit(a, err);
         }
     }

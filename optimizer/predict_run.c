@@ -222,8 +222,9 @@ int predict_run(const predict_run_args *a, msk_error *err)
         status = write_summary(summary_path, a, &s, &r, now() - t0, err);
     }
     if (status == MSK_OK) status = predict_write_outputs(p, x, a->out_dir, err);
-    if (status == MSK_OK) status = predict_forward_report(p, x, a->out_dir, stderr, err);
-    if (status == MSK_OK) status = predict_write_report(p, x, &s, status_name(r.status), a->out_dir, err);
+    char forward[1024] = "";
+    if (status == MSK_OK) status = predict_forward_report(p, x, a->out_dir, stderr, forward, sizeof forward, err);
+    if (status == MSK_OK) status = predict_write_report(p, x, &s, status_name(r.status), forward, a->out_dir, err);
     if (status == MSK_OK)
         printf("%s: %s after %d iterations, %.1f s; speed %.4f m/s, tf %.5f s, step %.4f m, objective %.8g, "
                "marathon kcal %.1f\n",

@@ -34,8 +34,10 @@ int predict_run(const predict_run_args *a, msk_error *err);
 int predict_write_outputs(predict_problem *p, const double *x, const char *out_dir, msk_error *err);
 
 /* report.html and its PNG plots (angles beside the initial guess, GRF,
- * activations, metabolic power) of solution x into out_dir. */
+ * activations, metabolic power) of solution x into out_dir, with the
+ * forward check's summary line and forward_angles.png (forward NULL: no
+ * such section). */
 int predict_write_report(predict_problem *p, const double *x, const predict_summary *s, const char *status,
-                         const char *out_dir, msk_error *err);
+                         const char *forward, const char *out_dir, msk_error *err);
 
 #endif

@@ -27,6 +27,7 @@
 #include <unistd.h>
 
 #include "check.h"
+#include "msk/plot.h"
 #include "predict_forward.h"
 #include "predict_internal.h"
 #include "test_util.h"
@@ -240,14 +241,19 @@ int main(void)
                 FILE *o2 = fopen(getenv("PREDICT_FORWARD_JSON"), "w");
                 if (o2) predict_forward_write_json(&rb, p, o2), fclose(o2);
             }
-            /* the one call of optimizer predict: OUT/forward.json */
-            char dir[] = "/tmp/test_predict_forward_XXXXXX", path[64];
+            /* the one call of optimizer predict: OUT/forward.json, the
+               angles plot (with data) and the line for report.html */
+            char dir[] = "/tmp/test_predict_forward_XXXXXX", path[64], line[1024] = "";
             if (mkdtemp(dir)) {
-                CHECK(predict_forward_report(p, xc, dir, stdout, &err) == MSK_OK);
+                CHECK(predict_forward_report(p, xc, dir, stdout, line, sizeof line, &err) == MSK_OK);
+                CHECK(strstr(line, "forward check") != NULL && strstr(line, "largest drift") != NULL);
                 snprintf(path, sizeof path, "%s/forward.json", dir);
                 FILE *jf = fopen(path, "r");
                 CHECK(jf != NULL);
                 if (jf) fclose(jf);
+                remove(path);
+                snprintf(path, sizeof path, "%s/forward_angles.png", dir);
+                CHECK(msk_plot_png_coloured_pixels(path) > 1000);
                 remove(path);
                 rmdir(dir);
             }

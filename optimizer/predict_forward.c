@@ -53,6 +53,8 @@ struct predict_forward_model {
     double *skel_out, *skel_jac, *chol, *zero, *mus_x, *mus_out, *mus_jac;
     double *ytmp, *D, *G, *Jd, *col;
     int k;                           /* interval of the CVODES callbacks     */
+    double deadline;                 /* monotonic seconds; 0: none           */
+    int out_of_time;
     /* counters */
     long eq_solves, newton_iterations, newton_unconverged;
     int newton_max;
@@ -416,9 +418,20 @@ int predict_forward_jacobian(predict_forward_model *m, int k, double t, const do
 }
 
 /* ---- CVODES callbacks ------------------------------------------------------------ */
+static double monotonic_seconds(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
 static int rhs_cb(double t, const double *y, double *ydot, void *user)
 {
     predict_forward_model *m = user;
+    if (m->deadline > 0 && monotonic_seconds() > m->deadline) {
+        m->out_of_time = 1;
+        return -1; /* stops CVODES */
+    }
     return predict_forward_rhs(m, m->k, t, y, ydot);
 }
 
@@ -445,7 +458,9 @@ void predict_forward_options_default(predict_forward_options *o)
     o->max_steps = 100000;
     o->threshold_rotation = 5.0 / RAD2DEG;
     o->threshold_translation = 0.05;
+    o->max_seconds = 120.0;
 }
+
 
 void predict_forward_result_free(predict_forward_result *r)
 {
@@ -673,6 +688,8 @@ int predict_forward_check_opts(predict_problem *p, const double *x, const predic
     oo.max_step = o->max_step;
     oo.max_steps = o->max_steps;
     oo.jacobian = o->dq_jacobian ? NULL : jac_cb;
+    m->deadline = o->max_seconds > 0 ? monotonic_seconds() + o->max_seconds : 0.0;
+    m->out_of_time = 0;
     for (int k = 0; k < L->N && r->completed; k++) {
         m->k = k;
         oo.t_stop = r->t[3 * k + 3];
@@ -687,7 +704,10 @@ int predict_forward_check_opts(predict_problem *p, const double *x, const predic
             int nd = 3 * k + j;
             double tr = 0;
             if (msk_ode_advance(ode, r->t[nd], &tr, &e2)) {
-                snprintf(r->message, sizeof r->message, "%.500s", e2.message);
+                if (m->out_of_time)
+                    snprintf(r->message, sizeof r->message, "the check's time budget (%g s) ran out", o->max_seconds);
+                else
+                    snprintf(r->message, sizeof r->message, "%.500s", e2.message);
                 r->completed = 0;
                 r->t_reached = tr;
                 stop_diagnosis(m, k, tr, msk_ode_state(ode), r);
@@ -942,10 +962,12 @@ int predict_forward_report(predict_problem *p, const double *x, const char *out_
     else
         snprintf(tail, sizeof tail, "within %g deg / %g mm throughout", r.opt.threshold_rotation * RAD2DEG,
                  r.opt.threshold_translation * 1000);
+    char why[600] = "";
+    if (!r.completed && r.message[0]) snprintf(why, sizeof why, " (%s)", r.message);
     snprintf(line, sizeof line, "forward check (CVODES from node 0 under the solution's controls): %s at %.4f of "
-                                "%.4f s; largest drift %.3g deg, %.3g mm; %s; %ld steps, %.1f s",
-             r.completed ? "integrated" : "stopped", r.t_reached, r.tf, rot * RAD2DEG, tr * 1000, tail, r.stats.steps,
-             r.seconds);
+                                "%.4f s%s; largest drift %.3g deg, %.3g mm; %s; %ld steps, %.1f s",
+             r.completed ? "integrated" : "stopped", r.t_reached, r.tf, why, rot * RAD2DEG, tr * 1000, tail,
+             r.stats.steps, r.seconds);
     if (summary && size) snprintf(summary, size, "%s", line);
     if (log) fprintf(log, "optimizer predict: %s -> %s\n", line, path);
     predict_forward_result_free(&r);

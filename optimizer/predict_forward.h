@@ -78,6 +78,11 @@ typedef struct predict_forward_options {
     int dq_jacobian;                /* 1: CVODES' difference quotients       */
     double threshold_rotation;      /* rad (5 deg)                           */
     double threshold_translation;   /* m (0.05)                              */
+    /* wall-clock budget of the whole integration (s; 0: none; default 120):
+       a converged solution integrates in seconds, a far-off iterate (a run
+       stopped after a few iterations) can make CVODES crawl for hours; the
+       integration then stops, and the report says so */
+    double max_seconds;
 } predict_forward_options;
 
 void predict_forward_options_default(predict_forward_options *o);

@@ -21,20 +21,24 @@
 
 
 static const table1_case cases[] = {
-    {"sim1", "11", PREDICT_SPRINT, 0, 0, -1, NULL, 8.129, 0.23808, 1.935, 75.20, 1.8053, 23.07, 3677, 2.53, 696, "ok"},
-    {"sim2", "13", PREDICT_MARATHON, 0, 0, -1, NULL, 3.33, 0.28365, 0.945, 75.20, 1.8053, 23.07, 3267, 1.67, 920, "ok"},
-    {"sim3", "12", PREDICT_SPRINT, 1, 0, -1, NULL, 9.486, 0.20233, 1.919, 83.54, 1.8100, 25.50, 3818, 3.49, 1466, "ok"},
-    {"sim4", "14", PREDICT_MARATHON, 1, 0, -1, NULL, 3.33, 0.28080, 0.935, 54.21, 1.7600, 17.50, 2074, 1.74, 870, "ok"},
+    {"sim1", "11", PREDICT_SPRINT, 0, 0, -1, NULL, 8.129, 0.23808, 1.935, 75.20, 1.8053, 23.07, 3677, 2.53, 696, "ok", 0},
+    {"sim2", "13", PREDICT_MARATHON, 0, 0, -1, NULL, 3.33, 0.28365, 0.945, 75.20, 1.8053, 23.07, 3267, 1.67, 920, "ok", 0},
+    {"sim3", "12", PREDICT_SPRINT, 1, 0, -1, NULL, 9.486, 0.20233, 1.919, 83.54, 1.8100, 25.50, 3818, 3.49, 1466, "ok", 0},
+    {"sim4", "14", PREDICT_MARATHON, 1, 0, -1, NULL, 3.33, 0.28080, 0.935, 54.21, 1.7600, 17.50, 2074, 1.74, 870, "ok", 0},
     {"sim5", "16", PREDICT_MARATHON, 0, 0, 2, "scales.tsv", 3.33, 0.25636, 0.854, 83.35, 1.8080, 25.50, 3109, 0.89, 620,
-     "ok"},
+     "ok", 0},
     {"sim6", "15", PREDICT_SPRINT, 0, 0, 3, "scales.tsv", 8.178, 0.23948, 1.958, 54.21, 1.7600, 17.50, 2535, 12.64, 5112,
-     "ok"},
-    {"sim7", "18", PREDICT_SPRINT, 0, 1, -1, NULL, 8.883, 0.23323, 2.072, 75.20, 1.8053, 23.07, 3745, 17.20, 5412, "ok"},
-    {"sim8", "17", PREDICT_MARATHON, 0, 1, -1, NULL, 3.33, 0.28116, 0.936, 75.20, 1.8053, 23.07, 3219, 1.62, 774, "ok"},
+     "ok", 0},
+    {"sim7", "18", PREDICT_SPRINT, 0, 1, -1, NULL, 8.883, 0.23323, 2.072, 75.20, 1.8053, 23.07, 3745, 17.20, 5412, "ok", 0},
+    {"sim8", "17", PREDICT_MARATHON, 0, 1, -1, NULL, 3.33, 0.28116, 0.936, 75.20, 1.8053, 23.07, 3219, 1.62, 774, "ok", 0},
     {"sim9", "19", PREDICT_MARATHON, 0, 0, 6, "volumes.tsv", 3.33, 0.28011, 0.933, 75.20, 1.8053, 23.07, 3277, 2.07, 882,
-     "ok"},
+     "ok", 0},
     {"sim10", "20", PREDICT_SPRINT, 0, 0, 7, "volumes.tsv", 8.320, 0.24201, 2.013, 75.20, 1.8053, 23.07, 3894, 9.86, 3688,
-     "Restoration Failed"},
+     "Restoration Failed", 0},
+    {"sim3_native", "12", PREDICT_SPRINT, 1, 0, 2, NULL, 9.486, 0.20233, 1.919, 83.54, 1.8100, 25.50, 3818, 3.49, 1466,
+     "ok", 1},
+    {"sim4_native", "14", PREDICT_MARATHON, 1, 0, 3, NULL, 3.33, 0.28080, 0.935, 54.21, 1.7600, 17.50, 2074, 1.74, 870,
+     "ok", 1},
 };
 #define NCASE ((int)(sizeof cases / sizeof cases[0]))
 
@@ -126,7 +130,11 @@ static int run_case(const table1_args *a, const table1_case *c, const char *publ
                            c->shape_free, 0.0, c->volume_free, 0},
                           dir, a->max_iter, 1, 0};
     int status = MSK_OK;
-    if (c->depends >= 0) {
+    if (c->native) { /* warm-started from the network solution (its solution.bin) */
+        table1_case_dir(a, cases[c->depends].name, 0, dep, sizeof dep);
+        r.cfg.guess_motion = dep;
+        r.cfg.native_geometry = 1;
+    } else if (c->depends >= 0) {
         table1_case_dir(a, cases[c->depends].name, 0, dep, sizeof dep);
         snprintf(load, sizeof load, "%s/%s", dep, c->loads);
         if (published) snprintf(load, sizeof load, "%s", published);

@@ -17,9 +17,15 @@ typedef struct table1_case {
     double v, tf, L, mass, h, bmi, kcal, wall_h;
     int iterations;
     const char *status;
+    /* issue 16's surrogate check: the case `depends` re-solved on the
+       native geometry, warm-started from its solution (authors' values:
+       those of that case, for comparison only) */
+    int native;
 } table1_case;
 
-/* The ten cases in the paper's order (sim1..sim10); *n receives 10. */
+/* The ten cases in the paper's order (sim1..sim10), then sim3 and sim4
+ * re-solved on the native geometry (sim3_native, sim4_native); *n
+ * receives 12. */
 const table1_case *table1_cases(int *n);
 
 /* Factor groups of spec 6.6 (pelvis = torso = arms, femur, tibia, foot):

@@ -111,7 +111,7 @@ static void cases_table(const report *r, int published)
             ours += v[1];
             nours++;
         }
-        if (i < r->ncase) theirs += c->wall_h;
+        if (i < r->ncase && !c->native) theirs += c->wall_h;
         const double authors[9] = {c->iterations, c->wall_h, c->v, c->tf, c->L, c->mass, c->h, c->bmi, c->kcal};
         fprintf(o, "<tr><td>%s%s</td><td>%s</td><td>%s</td><td>%s<br><small>%s</small></td>", c->name,
                 i >= r->ncase ? " (published factors)" : "", c->authors_case,
@@ -327,6 +327,48 @@ static int volumes_section(const report *r, msk_error *err)
     return st;
 }
 
+/* ---- the surrogate check ------------------------------------------------------------ */
+/* sim3/sim4 on the networks beside their re-solve on the native geometry:
+ * how far speed, energy, body and factors move. */
+static void surrogate_section(const report *r)
+{
+    static const char *const keys[7] = {"speed", "final_time", "step_length", "marathon_kcal", "body_mass", "bmi",
+                                        "objective"};
+    static const char *const labels[7] = {"speed (m/s)", "tf (s)", "step (m)", "marathon kcal", "mass (kg)", "BMI",
+                                          "objective"};
+    FILE *o = r->o;
+    fprintf(o, "<h2>Surrogate effect: the networks against the native geometry</h2>\n<p>sim3 and sim4 re-solved "
+               "with the scaled model's exact l_mt and moment arms (<code>--geometry native</code>), warm-started "
+               "from their network solutions, same bounds.</p>\n<table>\n<tr><th></th><th>sim3</th>"
+               "<th>sim3_native</th><th>sim4</th><th>sim4_native</th></tr>\n");
+    static const char *const names[4] = {"sim3", "sim3_native", "sim4", "sim4_native"};
+    double *f[4];
+    for (int k = 0; k < 4; k++) f[k] = case_factors(r, names[k]);
+    for (int q = 0; q < 7; q++) {
+        fprintf(o, "<tr><td>%s</td>", labels[q]);
+        for (int k = 0; k < 4; k++) {
+            char dir[4200], cell[32];
+            table1_case_dir(r->a, names[k], 0, dir, sizeof dir);
+            fmt(cell, sizeof cell, "%.4f", table1_summary_number(dir, keys[q]));
+            fprintf(o, "<td>%s</td>", cell);
+        }
+        fprintf(o, "</tr>\n");
+    }
+    for (int grp = 0; grp < TABLE1_NGROUP; grp++) {
+        int b = msk_model_body(r->g, table1_group_bodies(grp)[0]);
+        fprintf(o, "<tr><td>%s x y z</td>", group_names[grp]);
+        for (int k = 0; k < 4; k++) {
+            if (f[k] && b >= 0)
+                fprintf(o, "<td>%.3f %.3f %.3f</td>", f[k][3 * b], f[k][3 * b + 1], f[k][3 * b + 2]);
+            else
+                fprintf(o, "<td>-</td>");
+        }
+        fprintf(o, "</tr>\n");
+    }
+    fprintf(o, "</table>\n<p>A case that has not finished shows its summary so far or \"-\".</p>\n");
+    for (int k = 0; k < 4; k++) free(f[k]);
+}
+
 /* ---- gaits ------------------------------------------------------------------------- */
 /* One joint angle over the cycle (%) of each case's motion.mot (degrees as
  * in the file). */
@@ -409,6 +451,7 @@ int table1_write_html(const table1_args *a, int published, msk_error *err)
     int st = bodies_section(&r, err);
     if (st == MSK_OK) st = volumes_section(&r, err);
     if (st == MSK_OK) st = gaits_section(&r, err);
+    if (st == MSK_OK) surrogate_section(&r);
     fprintf(o, "</body></html>\n");
     if (st == MSK_OK) st = msk_atomic_commit(af, err);
     else msk_atomic_abort(af);

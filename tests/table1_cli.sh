@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # table1_cli.sh OPTIMIZER WEIGHTS - `optimizer table1` end to end on a tiny
-# mesh (2 intervals, 1 iteration per case): the twelve cases in dependency
+# mesh (2 intervals, 1 iteration per case): the fourteen cases in dependency
 # order (sim5/sim6 load sim3/sim4's factors, sim9/sim10 sim7/sim8's volumes,
-# plus the factor sets the authors loaded), table1.tsv / table1.md; with the
+# sim3/sim4 again on the native geometry from their solutions, plus the
+# factor sets the authors loaded), table1.tsv / table1.md; with the
 # authors' factor sets the body mass, height and BMI are the authors' (spec 8:
 # 83.35 kg, 1.808 m, 25.50 and 54.21 kg, 1.760 m, 17.50).
 set -uo pipefail
@@ -15,13 +16,17 @@ tmp=$(mktemp -d "${TMPDIR:-/tmp}/table1_cli.XXXXXX")
 trap 'rm -rf "$tmp"' EXIT
 expect 0 "" "$optimizer" table1 --model "$model" --weights "$weights" --mesh 2 --max-iter 1 --jobs 2 \
     --also-published-factors --out "$tmp/t"
-[[ $(grep -c '^| sim' "$tmp/t/table1.md") == 12 ]] || fail "table1.md: $(grep -c '^| sim' "$tmp/t/table1.md") case rows"
-[[ $(wc -l <"$tmp/t/table1.tsv") == 13 ]] || fail "table1.tsv: $(wc -l <"$tmp/t/table1.tsv") lines"
-for c in sim1 sim3 sim5 sim9 sim10 sim5_published; do
+[[ $(grep -c '^| sim' "$tmp/t/table1.md") == 14 ]] || fail "table1.md: $(grep -c '^| sim' "$tmp/t/table1.md") case rows"
+[[ $(wc -l <"$tmp/t/table1.tsv") == 15 ]] || fail "table1.tsv: $(wc -l <"$tmp/t/table1.tsv") lines"
+for c in sim1 sim3 sim5 sim9 sim10 sim5_published sim3_native sim4_native; do
     [[ -s $tmp/t/$c/summary.json ]] || fail "no $c/summary.json"
 done
 [[ -s $tmp/t/sim3/scales.tsv && -s $tmp/t/sim7/volumes.tsv ]] || fail "sim3 scales.tsv / sim7 volumes.tsv missing"
 grep -q "resuming\|mesh 2" "$tmp/t/sim5/log.txt" || fail "sim5 has no log"
+# the surrogate check: sim3/sim4 again on the native geometry, from their solutions
+grep -q '"geometry": "native"' "$tmp/t/sim3_native/summary.json" || fail "sim3_native not on the native geometry"
+grep -q '"geometry": "networks"' "$tmp/t/sim3/summary.json" || fail "sim3 not on the networks"
+grep -q "Surrogate effect" "$tmp/t/table1.html" || fail "table1.html: no surrogate section"
 # sim5 (published) body = the authors' case 16 body
 awk -F'\t' '$1 == "sim5 (published factors)" {
     if ($10 < 83.34 || $10 > 83.36 || $11 < 1.8075 || $11 > 1.8085 || $12 < 25.49 || $12 > 25.51) exit 1; f = 1}

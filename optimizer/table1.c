@@ -113,7 +113,7 @@ double table1_summary_number(const char *dir, const char *key)
     return v;
 }
 
-static int finished(const char *status)
+int table1_finished(const char *status)
 {
     return !strcmp(status, "Solve_Succeeded") || !strcmp(status, "Solved_To_Acceptable_Level");
 }
@@ -238,7 +238,7 @@ int table1_run(const table1_args *a, msk_error *err)
         const table1_case *c = i < NCASE ? &cases[i] : &cases[i == NCASE ? 4 : 5];
         table1_case_dir(a, c->name, i >= NCASE, dir, sizeof dir);
         table1_summary_status(dir, status, sizeof status);
-        if (finished(status)) state[i] = 2;
+        if (table1_finished(status)) state[i] = 2;
     }
     int running = 0, jobs = a->jobs > 0 ? a->jobs : 2;
     for (; !a->report_only;) {

@@ -40,6 +40,8 @@ void table1_case_dir(const table1_args *a, const char *name, int published, char
  * ("" when none). */
 double table1_summary_number(const char *dir, const char *key);
 void table1_summary_status(const char *dir, char *status, size_t size);
+/* 1 for a status that counts as solved (Solve_Succeeded, Solved_To_Acceptable_Level). */
+int table1_finished(const char *status);
 
 /* table1.html with its figures in OUT (table1_report.c): every case beside
  * the authors', the optimal factors and volume factors beside theirs, the

@@ -66,8 +66,7 @@ static void finished_file(const report *r, const char *name, const char *file, c
     table1_case_dir(r->a, name, 0, dir, sizeof dir);
     table1_summary_status(dir, status, sizeof status);
     buf[0] = 0;
-    if (!strcmp(status, "Solve_Succeeded") || !strcmp(status, "Solved_To_Acceptable_Level"))
-        snprintf(buf, size, "%s/%s", dir, file);
+    if (table1_finished(status)) snprintf(buf, size, "%s/%s", dir, file);
 }
 
 static double authors_volume(const volume_entry *e, const char *muscle)

@@ -4,23 +4,27 @@
 # other, with their wall times, iterations and results beside the authors'
 # (predictive-simulation.md section 8: 2.53 h / 696 iterations / 8.129 m/s
 # and 1.67 h / 920 iterations / 3267 kcal, on 10 threads). Long: tens of
-# minutes; not part of ctest. MSK_SHARED for the model.
+# minutes; not part of ctest. MSK_SHARED for the model; MSK_BENCH_CASES picks
+# the cases (default "sim1 sim2"); a case already solved in OUT is not re-run.
 set -euo pipefail
 build=${1:-build}
 out=${2:-reports/Hamner_modified/predict}
 shared=${MSK_SHARED:-../shared}
 opt=$build/optimizer/optimizer
-for c in "sim1 sprint" "sim2 marathon"; do
-    read -r name task <<<"$c"
+cases=${MSK_BENCH_CASES:-sim1 sim2}
+for name in $cases; do
+    case $name in sim1) task=sprint ;; sim2) task=marathon ;; *) echo "bench_predict: unknown case $name" >&2; exit 2 ;; esac
+    [ -s "$out/$name/summary.json" ] && continue
     mkdir -p "$out/$name"
     "$opt" predict --task "$task" --model "$shared/models/Hamner_modified.osim" --weights weights/Hamner_modified \
         --threads 2 --out "$out/$name" 2>"$out/$name/log.txt" >/dev/null
 done
 get() { sed -n "s/.*\"$2\": \"\{0,1\}\([^\",]*\).*/\1/p" "$out/$1/summary.json" | head -1; }
 printf 'case\tstatus\titerations\twall_min\tauthors_wall_min\tspeed_m_s\tauthors_speed\tkcal\tauthors_kcal\n'
-printf 'sim1\t%s\t%s\t%.1f\t%.0f\t%s\t8.129\t%s\t3677\n' "$(get sim1 status)" "$(get sim1 iterations)" \
-    "$(awk -v s="$(get sim1 wall_seconds)" 'BEGIN {print s / 60}')" "$(awk 'BEGIN {print 2.53 * 60}')" \
-    "$(get sim1 speed)" "$(get sim1 marathon_kcal)"
-printf 'sim2\t%s\t%s\t%.1f\t%.0f\t%s\t3.33\t%s\t3267\n' "$(get sim2 status)" "$(get sim2 iterations)" \
-    "$(awk -v s="$(get sim2 wall_seconds)" 'BEGIN {print s / 60}')" "$(awk 'BEGIN {print 1.67 * 60}')" \
-    "$(get sim2 speed)" "$(get sim2 marathon_kcal)"
+for name in $cases; do
+    case $name in sim1) authors="152 8.129 3677" ;; sim2) authors="100 3.33 3267" ;; esac
+    read -r a_wall a_speed a_kcal <<<"$authors"
+    printf '%s\t%s\t%s\t%.1f\t%s\t%s\t%s\t%s\t%s\n' "$name" "$(get $name status)" "$(get $name iterations)" \
+        "$(awk -v s="$(get $name wall_seconds)" 'BEGIN {print s / 60}')" "$a_wall" \
+        "$(get $name speed)" "$a_speed" "$(get $name marathon_kcal)" "$a_kcal"
+done

@@ -15,7 +15,7 @@
 #include "msk/scale.h"
 
 #define PI 3.14159265358979323846
-#define MAX_MODELS 8
+#define MAX_MODELS 12
 #define MAX_DOFS 8
 
 enum { PROTOCOL_DEFAULT, PROTOCOL_PAPER, NPROTOCOL };
@@ -43,7 +43,8 @@ typedef struct run {
     int have_plan, nmodel;
     cap_model models[MAX_MODELS];
     double *sigma;
-    int nprotocol;                      /* 1, or 2 with the paper's        */
+    int p0, p1;                         /* protocols p0 <= p < p1          */
+    FILE *out;                          /* the summary lines               */
     int dof_ok[NPROTOCOL][MAX_DOFS], dof_coord[NPROTOCOL][MAX_DOFS];
     row *rows;
     size_t nrow;
@@ -159,7 +160,8 @@ static int add_paper_bodies(run *r, double *factors, msk_error *err)
     return MSK_OK;
 }
 
-/* generic first (the normalisation), then --paper's, then --scales / --volumes */
+/* generic first (the normalisation), then --paper's, then --scales / --volumes,
+ * then the bodies the caller adds */
 static int build_models(run *r, msk_error *err)
 {
     const capacity_command_args *a = r->a;
@@ -185,6 +187,12 @@ static int build_models(run *r, msk_error *err)
         }
         if (a->volumes) strcat(name, "+volumes");
         if (add_model(r, name, factors, a->volumes ? c_m : NULL, err)) goto done;
+    }
+    for (int b = 0; b < a->nbodies; b++) {
+        const capacity_body *body = &a->bodies[b];
+        for (int i = 0; i < 3 * g->nbody; i++) factors[i] = 1.0;
+        if (body->scales && msk_scale_read_tsv(g, body->scales, factors, err)) goto done;
+        if (add_model(r, body->name, factors, body->c_m, err)) goto done;
     }
     status = MSK_OK;
 done:
@@ -232,7 +240,7 @@ static int check_dofs(run *r, msk_error *err)
     FILE *f = open_out(r, "skipped.tsv", path, sizeof path, err);
     if (!f) return MSK_FAIL;
     fputs("coordinate\tmuscle\treason\n", f);
-    for (int p = 0; p < r->nprotocol; p++)
+    for (int p = r->p0; p < r->p1; p++)
         for (int k = 0; k < ndof(p); k++) check_dof(r, f, p, k);
     return close_out(f, path, err);
 }
@@ -324,7 +332,7 @@ static int solve_all(run *r, msk_error *err)
     r->rows = calloc((size_t)r->nmodel * NPROTOCOL * MAX_DOFS * 2 * (size_t)npose, sizeof *r->rows);
     if (!r->rows) return msk_error_set(err, "out of memory");
     for (int mi = 0; mi < r->nmodel; mi++)
-        for (int p = 0; p < r->nprotocol; p++)
+        for (int p = r->p0; p < r->p1; p++)
             for (int k = 0; k < ndof(p); k++) {
                 if (!r->dof_ok[p][k]) continue;
                 double lo, hi;
@@ -388,20 +396,16 @@ static int write_parameters(const run *r, msk_error *err)
 }
 
 /* ---- summary and plots --------------------------------------------------------------- */
-static void print_stats(const run *r)
+static void print_protocol_stats(const run *r, int p)
 {
-    const solve_stats *s = &r->stats[PROTOCOL_DEFAULT];
-    printf("models: %d, solves: %ld (%.3f s in Ipopt, %.2f ms each), not converged: %d, "
-           "largest |Ipopt - closed form| / max(1, |closed form|): %.2e\n",
-           r->nmodel, s->nsolve, s->seconds, s->nsolve ? 1e3 * s->seconds / (double)s->nsolve : 0.0, s->nfail,
-           s->worst_oracle);
-    if (r->nprotocol < 2) return;
-    s = &r->stats[PROTOCOL_PAPER];
-    printf("paper protocol: solves: %ld (%.3f s in Ipopt, %.2f ms each), not converged: %d, "
-           "largest |Ipopt - closed form| / max(1, |closed form|): %.2e, muscle evaluations outside their "
-           "training domain: %ld\n",
-           s->nsolve, s->seconds, s->nsolve ? 1e3 * s->seconds / (double)s->nsolve : 0.0, s->nfail, s->worst_oracle,
-           s->outside);
+    const solve_stats *s = &r->stats[p];
+    if (p == PROTOCOL_DEFAULT) fprintf(r->out, "models: %d, ", r->nmodel);
+    else fprintf(r->out, "%s protocol: ", protocol_names[p]);
+    fprintf(r->out, "solves: %ld (%.3f s in Ipopt, %.2f ms each), not converged: %d, "
+            "largest |Ipopt - closed form| / max(1, |closed form|): %.2e, muscle evaluations outside their "
+            "training domain: %ld\n",
+            s->nsolve, s->seconds, s->nsolve ? 1e3 * s->seconds / (double)s->nsolve : 0.0,
+            s->nfail, s->worst_oracle, s->outside);
 }
 
 /* One line of the summary and one series of the plot: model mi's rows of
@@ -426,7 +430,7 @@ static void summarise_series(const run *r, int mi, int protocol, int k, int dir,
         if (e > worst) worst = e;
         cnt++;
     }
-    printf("%s\t%s\t%s\t%.4f\t%.4f\t%.4f\n", r->models[mi].name, dof_coord(protocol, k),
+    fprintf(r->out, "%s\t%s\t%s\t%.4f\t%.4f\t%.4f\n", r->models[mi].name, dof_coord(protocol, k),
            dof_direction(protocol, k, dir), sn / cnt, sr / cnt, worst);
 }
 
@@ -452,17 +456,52 @@ static int plot_dof(const run *r, int protocol, int k, int dir, double *xs, doub
     return msk_plot_lines(png, title, xlabel, "capacity / generic capacity", r->nmodel, series, err);
 }
 
+/* Largest |capacity| over the poses of model mi's rows of (protocol, k, dir). */
+static void series_peak(const run *r, int mi, int protocol, int k, int dir, double *net, double *ref, int *outside)
+{
+    *net = *ref = 0;
+    *outside = 0;
+    for (size_t i = 0; i < r->nrow; i++) {
+        const row *w = &r->rows[i];
+        if (w->model != mi || w->protocol != protocol || w->dof != k || w->dir != dir) continue;
+        *net = fmax(*net, fabs(w->net));
+        *ref = fmax(*ref, fabs(w->ref));
+        *outside += w->outside;
+    }
+}
+
+static int write_peaks(const run *r, msk_error *err)
+{
+    char path[4400];
+    FILE *f = open_out(r, "peaks.tsv", path, sizeof path, err);
+    if (!f) return MSK_FAIL;
+    fputs("model\tprotocol\tcoordinate\tdirection\tpeak_network_Nm\tpeak_reference_Nm\tpeak_over_generic_network\t"
+          "peak_over_generic_reference\tmuscles_outside_domain\n", f);
+    for (int mi = 0; mi < r->nmodel; mi++)
+        for (int p = r->p0; p < r->p1; p++)
+            for (int k = 0; k < ndof(p); k++)
+                for (int dir = 0; dir < 2 && r->dof_ok[p][k]; dir++) {
+                    double net, ref, gnet, gref;
+                    int outside, gout;
+                    series_peak(r, mi, p, k, dir, &net, &ref, &outside);
+                    series_peak(r, 0, p, k, dir, &gnet, &gref, &gout);
+                    fprintf(f, "%s\t%s\t%s\t%s\t%.10g\t%.10g\t%.8g\t%.8g\t%d\n", r->models[mi].name, protocol_names[p],
+                            dof_coord(p, k), dof_direction(p, k, dir), net, ref, net / gnet, ref / gref, outside);
+                }
+    return close_out(f, path, err);
+}
+
 static int summarise(const run *r, msk_error *err)
 {
     if (*r->nets.nextrapolated)
         fprintf(stderr, "optimizer capacity: warning: %ld network evaluations outside their training domain "
                         "(--allow-extrapolation)\n", *r->nets.nextrapolated);
-    print_stats(r);
-    printf("model\tcoordinate\tdirection\tmean_normalised_network\tmean_normalised_reference\tmax_abs_net_minus_ref_over_peak\n");
+    for (int p = r->p0; p < r->p1; p++) print_protocol_stats(r, p);
+    fprintf(r->out, "model\tcoordinate\tdirection\tmean_normalised_network\tmean_normalised_reference\tmax_abs_net_minus_ref_over_peak\n");
     size_t n = (size_t)r->a->npose * (size_t)r->nmodel;
     double *xs = malloc(sizeof *xs * n), *ys = malloc(sizeof *ys * n);
     int status = xs && ys ? MSK_OK : msk_error_set(err, "out of memory");
-    for (int p = 0; p < r->nprotocol && !status; p++)
+    for (int p = r->p0; p < r->p1 && !status; p++)
         for (int k = 0; k < ndof(p) && !status; k++)
             for (int dir = 0; dir < 2 && !status && r->dof_ok[p][k]; dir++) status = plot_dof(r, p, k, dir, xs, ys, err);
     free(xs);
@@ -485,10 +524,13 @@ int capacity_command(const capacity_command_args *a, msk_error *err)
     run r;
     memset(&r, 0, sizeof r);
     r.a = a;
-    r.nprotocol = a->paper_protocol ? 2 : 1;
+    r.p0 = a->paper_only ? PROTOCOL_PAPER : PROTOCOL_DEFAULT;
+    r.p1 = a->paper_protocol || a->paper_only ? NPROTOCOL : PROTOCOL_PAPER;
+    r.out = a->summary ? a->summary : stdout;
     int status = MSK_FAIL;
     if (load_inputs(&r, err) || build_models(&r, err) || mkdir_p(a->out, err) || check_dofs(&r, err) ||
-        solve_all(&r, err) || write_capacity(&r, err) || write_parameters(&r, err) || summarise(&r, err))
+        solve_all(&r, err) || write_capacity(&r, err) || write_parameters(&r, err) || write_peaks(&r, err) ||
+        summarise(&r, err))
         goto done;
     int nfail = r.stats[0].nfail + r.stats[1].nfail;
     long nsolve = r.stats[0].nsolve + r.stats[1].nsolve;

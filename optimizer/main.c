@@ -56,7 +56,7 @@ static int run_capacity(const char *const *opt, msk_error *err)
     snprintf(params, sizeof params, "%s/reference/muscle_parameters.tsv", shared_dir());
     capacity_command_args a = {opt[OPT_MODEL], opt[OPT_WEIGHTS], opt[OPT_OUT], opt[OPT_SCALES], opt[OPT_VOLUMES],
                                opt[OPT_MUSCLE_PARAMETERS] ? opt[OPT_MUSCLE_PARAMETERS] : params, shared_dir(), 20,
-                               opt[OPT_PAPER] != NULL, 0, opt[OPT_ALLOW_EXTRAPOLATION] != NULL};
+                               opt[OPT_PAPER] != NULL, 0, opt[OPT_ALLOW_EXTRAPOLATION] != NULL, NULL, 0, 0, NULL};
     double v;
     if (opt[OPT_POSES]) {
         if (msk_cli_count("optimizer", "--poses", opt[OPT_POSES], 2, 1000, &v)) return MSK_EXIT_USAGE;

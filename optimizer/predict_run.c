@@ -143,6 +143,28 @@ static int make_dir(const char *path, msk_error *err)
     return MSK_OK;
 }
 
+/* The authors' options (spec 6.8), and MUMPS's pivot tolerance kept at
+ * its 1e-6: when iterative refinement stalls (the limited-memory
+ * Hessian's low-rank solves), Ipopt raises it to 0.1 for the rest of the
+ * solve (sqrt steps), and each factorisation then costs 1.7x as much
+ * (measured, README); a stalled refinement below 1e-5 is accepted
+ * instead, above it the system is treated as singular, as Ipopt does.
+ * From a saved iterate or solution (only x is kept: Ipopt 3.11 gives
+ * no multipliers during a solve) a fresh start's barrier parameter 0.1
+ * and unit bound multipliers pushed a nearly converged marathon from
+ * objective 1380 to 40000 within ten iterations; a warm start at mu
+ * 1e-4 with multipliers mu / slack (nlp.h) starts it near where it
+ * stopped (README).
+ */
+nlp_options predict_solver_options(int max_iter, int warm)
+{
+    return (nlp_options){.tol = 1e-3, .constr_viol_tol = 1e-5, .max_iter = max_iter > 0 ? max_iter : 100000,
+                         .print_level = 0, .bfgs = 1,
+                         .ipopt_options = "bound_push=1e-32,bound_frac=1e-32,slack_bound_push=1e-32,"
+                                          "slack_bound_frac=1e-32,mumps_pivtolmax=1e-6",
+                         .warm_mu = warm ? 1e-4 : 0.0};
+}
+
 int predict_run(const predict_run_args *a, msk_error *err)
 {
     double t0 = now();
@@ -187,24 +209,9 @@ int predict_run(const predict_run_args *a, msk_error *err)
         fprintf(stderr, "optimizer predict: %s, mesh %d: %d variables, %d constraints, %d Jacobian entries, %d threads\n",
                 a->cfg.task == PREDICT_SPRINT ? "sprint" : "marathon", L->N, np->nx, np->ng, np->nnz, p->nthread);
     progress g = {p, iterate_path, now(), 0, {{0}}, 0};
-    /* The authors' options (spec 6.8), and MUMPS's pivot tolerance kept at
-       its 1e-6: when iterative refinement stalls (the limited-memory
-       Hessian's low-rank solves), Ipopt raises it to 0.1 for the rest of the
-       solve (sqrt steps), and each factorisation then costs 1.7x as much
-       (measured, README); a stalled refinement below 1e-5 is accepted
-       instead, above it the system is treated as singular, as Ipopt does.
-       From a saved iterate or solution (only x is kept: Ipopt 3.11 gives
-       no multipliers during a solve) a fresh start's barrier parameter 0.1
-       and unit bound multipliers pushed a nearly converged marathon from
-       objective 1380 to 40000 within ten iterations; a warm start at mu
-       1e-4 with multipliers mu / slack (nlp.h) starts it near where it
-       stopped (README). */
-    nlp_options o = {.tol = 1e-3, .constr_viol_tol = 1e-5, .max_iter = a->max_iter > 0 ? a->max_iter : 100000,
-                     .print_level = 0, .bfgs = 1,
-                     .ipopt_options = "bound_push=1e-32,bound_frac=1e-32,slack_bound_push=1e-32,"
-                                      "slack_bound_frac=1e-32,mumps_pivtolmax=1e-6",
-                     .warm_mu = warm ? 1e-4 : 0.0,
-                     .iterate = on_iteration, .iterate_user = &g};
+    nlp_options o = predict_solver_options(a->max_iter, warm);
+    o.iterate = on_iteration;
+    o.iterate_user = &g;
     double *x = malloc(sizeof(double) * np->nx);
     nlp_result r = {0};
     if (!x) status = msk_error_set(err, "out of memory");

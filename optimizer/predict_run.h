@@ -16,6 +16,7 @@
 #define OPTIMIZER_PREDICT_RUN_H
 
 #include "msk/error.h"
+#include "nlp.h"
 #include "predict.h"
 
 typedef struct predict_run_args {
@@ -29,6 +30,12 @@ typedef struct predict_run_args {
 } predict_run_args;
 
 int predict_run(const predict_run_args *a, msk_error *err);
+
+/* Ipopt's options of a predictive simulation: the authors' (spec 6.8) with
+ * MUMPS's pivot tolerance held at 1e-6, max_iter (0: 100000) iterations,
+ * and, when warm (a start from a saved iterate or solution), the warm start
+ * of nlp_options.warm_mu. No iteration callback. */
+nlp_options predict_solver_options(int max_iter, int warm);
 
 /* motion.mot, grf.mot, states.sto of solution x into out_dir. */
 int predict_write_outputs(predict_problem *p, const double *x, const char *out_dir, msk_error *err);

@@ -4,6 +4,9 @@
 #ifndef OPTIMIZER_TABLE1_INTERNAL_H
 #define OPTIMIZER_TABLE1_INTERNAL_H
 
+#include <stdio.h>
+
+#include "msk/model.h"
 #include "predict.h"
 #include "table1.h"
 
@@ -42,6 +45,19 @@ double table1_summary_number(const char *dir, const char *key);
 void table1_summary_status(const char *dir, char *status, size_t size);
 /* 1 for a status that counts as solved (Solve_Succeeded, Solved_To_Acceptable_Level). */
 int table1_finished(const char *status);
+/* OUT/<case>/<file> when the case finished, else "". */
+void table1_finished_file(const table1_args *a, const char *name, const char *file, char *buf, size_t size);
+/* The authors' optimal volume factor of a muscle (spec 8; left = right):
+ * case 18 = sim7 (marathon 0), case 17 = sim8 (marathon 1). */
+double table1_authors_volume(int marathon, const char *muscle);
+
+/* table1.html's capacity section (table1_capacity.c): joint torque
+ * capacity with the paper's protocol (spec 9) of the optimised bodies
+ * (sim3, sim4 and the authors' cases 12, 14; sim7, sim8 and cases 18, 17)
+ * beside the generic one, from `optimizer capacity` run into
+ * OUT/capacity_shape and OUT/capacity_volumes; what cannot be evaluated
+ * is said on the page and on stderr. */
+void table1_capacity_section(const table1_args *a, const msk_model *g, FILE *o);
 
 /* table1.html with its figures in OUT (table1_report.c): every case beside
  * the authors', the optimal factors and volume factors beside theirs, the

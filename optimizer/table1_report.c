@@ -59,14 +59,18 @@ static const table1_case *find_case(const report *r, const char *name)
     return NULL;
 }
 
-/* OUT/<case>/<file> when the case finished, else "". */
-static void finished_file(const report *r, const char *name, const char *file, char *buf, size_t size)
+void table1_finished_file(const table1_args *a, const char *name, const char *file, char *buf, size_t size)
 {
     char dir[4200], status[64];
-    table1_case_dir(r->a, name, 0, dir, sizeof dir);
+    table1_case_dir(a, name, 0, dir, sizeof dir);
     table1_summary_status(dir, status, sizeof status);
     buf[0] = 0;
     if (table1_finished(status)) snprintf(buf, size, "%s/%s", dir, file);
+}
+
+static void finished_file(const report *r, const char *name, const char *file, char *buf, size_t size)
+{
+    table1_finished_file(r->a, name, file, buf, size);
 }
 
 static double authors_volume(const volume_entry *e, const char *muscle)
@@ -75,6 +79,11 @@ static double authors_volume(const volume_entry *e, const char *muscle)
     for (; e->base; e++)
         if (strlen(e->base) + 2 == n && !strncmp(muscle, e->base, n - 2)) return e->c_m;
     return 1.0;
+}
+
+double table1_authors_volume(int marathon, const char *muscle)
+{
+    return authors_volume(marathon ? authors_sim8 : authors_sim7, muscle);
 }
 
 /* ---- the main table ------------------------------------------------------------ */
@@ -450,6 +459,7 @@ int table1_write_html(const table1_args *a, int published, msk_error *err)
     int st = bodies_section(&r, err);
     if (st == MSK_OK) st = volumes_section(&r, err);
     if (st == MSK_OK) st = gaits_section(&r, err);
+    if (st == MSK_OK) table1_capacity_section(a, g, o);
     if (st == MSK_OK) surrogate_section(&r);
     fprintf(o, "</body></html>\n");
     if (st == MSK_OK) st = msk_atomic_commit(af, err);

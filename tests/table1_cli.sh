@@ -37,15 +37,29 @@ awk -F'\t' '$1 == "sim6 (published factors)" {
 # table1.html and its figures; --evaluate rewrites them from what is on disk,
 # and a finished shape case shows its own factors (a distinctive pelvis x
 # written into sim3's scales.tsv) instead of "has not finished"
-for f in table1.html bodies_sprint_side.png bodies_marathon_front.png volume_factors.png gait_sprint_knee_angle_r.png; do
+for f in table1.html bodies_sprint_side.png bodies_marathon_front.png volume_factors.png gait_sprint_knee_angle_r.png \
+    capacity_shape.png capacity_volumes.png capacity_shape/peaks.tsv; do
     [[ -s $tmp/t/$f ]] || fail "no $f"
 done
 grep -q "sim3 has not finished" "$tmp/t/table1.html" || fail "table1.html: an unfinished sim3 is not said so"
+# capacity with the paper's protocol: the authors' marathon body (case 14)
+# keeps hip flexion / extension at about 80 % / 72 % of the generic body's
+# (the paper's Fig 2F text); an unfinished sim3 is not evaluated
+peak() { awk -F'\t' -v m="$2" -v c="$3" -v d="$4" '$1 == m && $3 == c && $4 == d {print $7}' "$tmp/t/$1/peaks.tsv"; }
+awk -v f="$(peak capacity_shape authors_case14 hip_flexion_l flexion)" -v e="$(peak capacity_shape authors_case14 hip_flexion_l extension)" \
+    'BEGIN {exit !(f > 0.76 && f < 0.84 && e > 0.68 && e < 0.76)}' ||
+    fail "case 14 hip flexion/extension capacity $(peak capacity_shape authors_case14 hip_flexion_l flexion)/$(peak capacity_shape authors_case14 hip_flexion_l extension), not ~0.80/0.72"
+grep -q "^sim3	" "$tmp/t/capacity_shape/peaks.tsv" && fail "capacity: an unfinished sim3 evaluated"
 sed -i 's/"status": "[^"]*"/"status": "Solve_Succeeded"/' "$tmp/t/sim3/summary.json"
 awk -F'\t' 'BEGIN {OFS = "\t"} $1 == "pelvis" {$2 = "1.1234567"} {print}' "$tmp/t/sim3/scales.tsv" >"$tmp/s.tsv" &&
     mv "$tmp/s.tsv" "$tmp/t/sim3/scales.tsv"
 expect 0 "" "$optimizer" table1 --model "$model" --weights "$weights" --mesh 2 --evaluate --out "$tmp/t"
 grep -q "<td>1.1235</td>" "$tmp/t/table1.html" || fail "table1.html: sim3's pelvis x factor 1.1235 not shown"
 grep -q "sim3 has not finished" "$tmp/t/table1.html" && fail "table1.html: a finished sim3 said unfinished"
+# ... and its capacity is evaluated, from its own factors (the wider pelvis
+# moves its hip capacity off the generic body's)
+awk -v f="$(peak capacity_shape sim3 hip_flexion_l flexion)" 'BEGIN {exit !(f != "" && (f < 0.99 || f > 1.01))}' ||
+    fail "capacity: sim3's hip flexion capacity '$(peak capacity_shape sim3 hip_flexion_l flexion)'"
+grep -q "<td>sim3</td>" "$tmp/t/table1.html" || fail "table1.html: no capacity row of sim3"
 expect 2 "" "$optimizer" table1 --model "$model" --weights "$weights"
 summary

@@ -1,4 +1,5 @@
 /* nlp.c - NLP description, Ipopt driver, finite-difference check (nlp.h). */
+#define _POSIX_C_SOURCE 200809L /* setenv, clock_gettime */
 #include "nlp.h"
 
 #include <math.h>
@@ -256,6 +257,11 @@ int nlp_solve(const nlp *p, const nlp_options *o, double *x, nlp_result *r, msk_
     clock_gettime(CLOCK_MONOTONIC, &t0);
     solve_ctx ctx = {p, o, 0};
     double obj = 0;
+    /* MUMPS orders the KKT matrix with Scotch, which Debian's build runs on
+       threads: two identical solves got orderings round-off apart and parted
+       after about ten iterations. One Scotch thread makes each solve the
+       same bytes (the ordering is done once per solve: no time lost). */
+    setenv("SCOTCH_PTHREAD_NUMBER", "1", 1);
     int status = IpoptSolve(ip, x, g, &obj, NULL, NULL, NULL, (UserDataPtr)&ctx);
     clock_gettime(CLOCK_MONOTONIC, &t1);
     free(g);

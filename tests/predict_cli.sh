@@ -3,7 +3,8 @@
 # mesh (10 intervals, a few Ipopt iterations, both tasks): every output file,
 # summary.json's fields, the full gait cycle in motion.mot (2 x 30 + 1 rows,
 # the second half the mirror of the first), the iterate saved and --resume
-# starting from it (and refusing another problem's iterate), bad usage.
+# starting from it (and refusing another problem's iterate), the same
+# solution on one thread and two, bad usage.
 set -uo pipefail
 optimizer=$1 weights=$2
 here=$(cd "$(dirname "$0")" && pwd)
@@ -44,6 +45,13 @@ for k in range(1, half + 1):  # node 0 of the mirror is the (not yet periodic) e
     assert abs(b[c["pelvis_list"]] + a[c["pelvis_list"]]) < 1e-6, k
 assert data[2 * half][c["pelvis_tx"]] > data[half][c["pelvis_tx"]] >= data[0][c["pelvis_tx"]]
 PY
+# the same bytes whatever the thread count: 30 iterations on one thread and
+# on two (without a fixed Scotch thread count, MUMPS's orderings differed
+# run to run and so did the iterates after about ten iterations)
+expect 0 "" "$optimizer" predict --model "$model" --weights "$weights" --mesh 10 --threads 1 --task sprint \
+    --max-iter 30 --out "$tmp/one"
+expect 0 "" pred --task sprint --max-iter 30 --out "$tmp/two"
+cmp -s "$tmp/one/solution.bin" "$tmp/two/solution.bin" || fail "1 and 2 threads: different solutions after 30 iterations"
 # resume from the saved iterate
 expect 0 "" pred --task sprint --max-iter 3 --resume --out "$tmp/sprint"
 grep -q "resuming from .*iterate.bin" "$tmp/err" || fail "--resume did not start from the iterate"

@@ -11,6 +11,7 @@
  * for, from the networks (Ipopt), from the reference geometry (Ipopt) and in
  * closed form; normalised by the generic model. Exit 0 on success, 1 on
  * error (including an Ipopt solve that did not converge), 2 bad usage. */
+#include <malloc.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -223,5 +224,12 @@ int main(int argc, char **argv)
         "table1: the paper's ten simulations in dependency order, two processes at a time, each resumable; "
         "table1.tsv, table1.md and table1.html (with figures) beside the authors' values (--evaluate: only "
         "the tables of what is on disk, no solve).\n"};
+    /* MUMPS allocates its factorisation workspace (~200 MB on mesh 50) anew
+       for every factorisation; glibc serves such blocks by mmap and returns
+       them on free, so every factorisation faulted in and zeroed fresh
+       pages: 15 % of a sprint's time was the kernel's. Kept in the heap
+       instead, the same 100 iterations took 262 s instead of 332 (README). */
+    mallopt(M_MMAP_MAX, 0);
+    mallopt(M_TRIM_THRESHOLD, 1 << 30);
     return msk_cli_main(&cli, argc, argv);
 }

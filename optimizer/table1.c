@@ -99,6 +99,39 @@ void table1_summary_status(const char *dir, char *status, size_t size)
     free(text);
 }
 
+/* Each progress line ("iter N ... T s") counts from 0 again when a run
+ * starts: a run ends at its last line before the count falls. */
+void table1_case_totals(const char *dir, double *iterations, double *seconds, int *runs)
+{
+    char path[4200], line[1024];
+    snprintf(path, sizeof path, "%s/log.txt", dir);
+    *iterations = *seconds = NAN;
+    *runs = 0;
+    FILE *f = fopen(path, "r");
+    if (!f) return;
+    double it_sum = 0, t_sum = 0, it_last = -1, t_last = 0;
+    while (fgets(line, sizeof line, f)) {
+        int it;
+        double t;
+        char *end = strstr(line, " s\n"), *start = end;
+        if (sscanf(line, "iter %d", &it) != 1 || !end) continue;
+        while (start > line && start[-1] != ' ') start--;
+        if (sscanf(start, "%lf", &t) != 1) continue;
+        if (it <= it_last) { /* a new run */
+            it_sum += it_last;
+            t_sum += t_last;
+        }
+        if (it <= it_last || it_last < 0) ++*runs;
+        it_last = it;
+        t_last = t;
+    }
+    fclose(f);
+    if (*runs) {
+        *iterations = it_sum + it_last;
+        *seconds = t_sum + t_last;
+    }
+}
+
 double table1_summary_number(const char *dir, const char *key)
 {
     char path[4200], pat[128];
@@ -200,8 +233,10 @@ static void write_tables(const table1_args *a, int published)
         table1_summary_status(dir, status, sizeof status);
         double v = number(dir, "speed"), tf = number(dir, "final_time"), L = number(dir, "step_length");
         double mass = number(dir, "body_mass"), h = number(dir, "height"), bmi = number(dir, "bmi");
-        double kcal = number(dir, "marathon_kcal"), wall = number(dir, "wall_seconds") / 3600;
-        double it = number(dir, "iterations");
+        double kcal = number(dir, "marathon_kcal"), it, wall;
+        int runs;
+        table1_case_totals(dir, &it, &wall, &runs);
+        wall /= 3600;
         const char *task = c->task == PREDICT_SPRINT ? "sprint" : "marathon";
         char label[32];
         snprintf(label, sizeof label, "%s%s", c->name, i >= NCASE ? " (published factors)" : "");

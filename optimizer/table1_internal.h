@@ -43,6 +43,10 @@ void table1_case_dir(const table1_args *a, const char *name, int published, char
  * ("" when none). */
 double table1_summary_number(const char *dir, const char *key);
 void table1_summary_status(const char *dir, char *status, size_t size);
+/* Iterations and seconds summed over every run of the case in dir (a
+ * resumed case has several), from its log.txt's progress lines; NaN and
+ * *runs = 0 without them. */
+void table1_case_totals(const char *dir, double *iterations, double *seconds, int *runs);
 /* 1 for a status that counts as solved (Solve_Succeeded, Solved_To_Acceptable_Level). */
 int table1_finished(const char *status);
 /* OUT/<case>/<file> when the case finished, else "". */

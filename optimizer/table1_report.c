@@ -106,15 +106,16 @@ static void cases_table(const report *r, int published)
         char dir[4200], status[64], cell[9][32];
         table1_case_dir(r->a, c->name, i >= r->ncase, dir, sizeof dir);
         table1_summary_status(dir, status, sizeof status);
-        static const char *const keys[9] = {"iterations", "wall_seconds", "speed", "final_time", "step_length",
+        static const char *const keys[9] = {NULL, NULL, "speed", "final_time", "step_length",
                                             "body_mass", "height", "bmi", "marathon_kcal"};
         static const char *const f[9] = {"%.0f", "%.2f", "%.3f", "%.4f", "%.3f", "%.2f", "%.4f", "%.2f", "%.0f"};
         double v[9];
-        for (int k = 0; k < 9; k++) {
-            v[k] = table1_summary_number(dir, keys[k]);
-            if (k == 1) v[k] /= 3600;
-            fmt(cell[k], sizeof cell[k], f[k], v[k]);
-        }
+        int runs;
+        for (int k = 2; k < 9; k++) v[k] = table1_summary_number(dir, keys[k]);
+        table1_case_totals(dir, &v[0], &v[1], &runs); /* over every run, not the summary's last */
+        v[1] /= 3600;
+        for (int k = 0; k < 9; k++) fmt(cell[k], sizeof cell[k], f[k], v[k]);
+        if (runs > 1) snprintf(cell[1] + strlen(cell[1]), sizeof cell[1] - strlen(cell[1]), " (%d runs)", runs);
         if (isfinite(v[1])) {
             ours += v[1];
             nours++;
@@ -132,9 +133,9 @@ static void cases_table(const report *r, int published)
         fprintf(o, "</tr>\n");
     }
     fprintf(o, "</table>\n<p>Each cell: ours, the authors' below (spec 8; their kcal include the basal rate, "
-               "as ours). Compute: %.2f h wall over the %d cases run here (this machine; the wall time of a "
-               "resumed case counts its last run only) beside the authors' %.2f h for the ten (0.9-17.2 h each, "
-               "8 threads).</p>\n",
+               "as ours). Iterations and wall time of a resumed case are summed over its runs (Ipopt's time, from "
+               "log.txt). Compute: %.2f h wall over the %d cases run here (this machine) beside the authors' "
+               "%.2f h for the ten (0.9-17.2 h each, 8 threads).</p>\n",
             ours, nours, theirs);
 }
 

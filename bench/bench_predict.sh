@@ -8,7 +8,7 @@
 # the cases (default "sim1 sim2"); a case already solved in OUT is not re-run.
 set -euo pipefail
 build=${1:-build}
-out=${2:-reports/Hamner_modified/predict}
+out=${2:-reports/Hamner_modified/bench}
 shared=${MSK_SHARED:-../shared}
 opt=$build/optimizer/optimizer
 cases=${MSK_BENCH_CASES:-sim1 sim2}

@@ -621,8 +621,8 @@ static void stop_diagnosis(predict_forward_model *m, int k, double t, const doub
     r->stop_qdd = yd[L->s_qd + r->stop_coord];
 }
 
-int predict_forward_check_opts(predict_problem *p, const double *x, const predict_forward_options *o,
-                               predict_forward_result *r, msk_error *err)
+static int forward_check_body(predict_problem *p, const double *x, const predict_forward_options *o,
+                              predict_forward_result *r, msk_error *err)
 {
     double t0 = now();
     const predict_layout *L = &p->L;
@@ -742,6 +742,37 @@ int predict_forward_check_opts(predict_problem *p, const double *x, const predic
     predict_forward_model_destroy(m);
     r->seconds = now() - t0;
     return MSK_OK;
+}
+
+/* The forward model reads the body from p->factors and p->c_m; with free
+ * factors or volumes the solution's own (node 1's: tied at every node) stand
+ * there during the check, else the generic body would be integrated under
+ * the optimised body's controls. */
+int predict_forward_check_opts(predict_problem *p, const double *x, const predict_forward_options *o,
+                               predict_forward_result *r, msk_error *err)
+{
+    const predict_layout *L = &p->L;
+    const msk_model *m = p->model;
+    if (!L->nfree && !L->nvol) return forward_check_body(p, x, o, r, err);
+    size_t nf = 3 * (size_t)m->nbody, nc = (size_t)m->nmuscle;
+    double *keep = malloc(sizeof(double) * (nf + nc));
+    if (!keep) return msk_error_set(err, "out of memory");
+    memcpy(keep, p->factors, sizeof(double) * nf);
+    memcpy(keep + nf, p->c_m, sizeof(double) * nc);
+    int base = L->slack0 + L->c_s; /* node 1 */
+    for (int b = 1; L->nfree && b < m->nbody; b++)
+        if (p->body_group[b] >= 0)
+            for (int ax = 0; ax < 3; ax++) p->factors[3 * b + ax] = phys(p, x, base + 3 * p->body_group[b] + ax);
+    for (int i = 0; L->nvol && i < m->nmuscle; i++) {
+        int g = 0;
+        for (int j = 0; j < p->volume_group[i]; j++) g += p->volume_group[j] == j;
+        p->c_m[i] = phys(p, x, base + L->nfree + g);
+    }
+    int st = forward_check_body(p, x, o, r, err);
+    memcpy(p->factors, keep, sizeof(double) * nf);
+    memcpy(p->c_m, keep + nf, sizeof(double) * nc);
+    free(keep);
+    return st;
 }
 
 int predict_forward_check(predict_problem *p, const double *x, predict_forward_result *out, msk_error *err)

@@ -289,13 +289,36 @@ static int free_factor_local(const predict_problem *p, int b, int a)
     return p->loc_s + 3 * p->body_group[b] + a;
 }
 
+int predict_volume_slot(const predict_problem *p, int i)
+{
+    int g = 0;
+    for (int j = 0; j < p->volume_group[i]; j++) g += p->volume_group[j] == j;
+    return g;
+}
+
+void predict_solution_body(const predict_problem *p, const double *x, double *factors, double *c_m)
+{
+    const predict_layout *L = &p->L;
+    const msk_model *m = p->model;
+    int base = L->slack0 + L->c_s; /* node 1 */
+    memcpy(factors, p->factors, sizeof(double) * 3 * (size_t)m->nbody);
+    memcpy(c_m, p->c_m, sizeof(double) * (size_t)m->nmuscle);
+    for (int b = 1; L->nfree && b < m->nbody; b++)
+        if (p->body_group[b] >= 0)
+            for (int ax = 0; ax < 3; ax++) {
+                int i = base + 3 * p->body_group[b] + ax;
+                factors[3 * b + ax] = x[i] * p->scale[i];
+            }
+    for (int i = 0; L->nvol && i < m->nmuscle; i++) {
+        int v = base + L->nfree + predict_volume_slot(p, i);
+        c_m[i] = x[v] * p->scale[v];
+    }
+}
+
 /* Local column of muscle i's free volume factor, or -1 (fixed volumes). */
 static int free_volume_local(const predict_problem *p, int i)
 {
-    if (!p->L.nvol) return -1;
-    int g = 0;
-    for (int j = 0; j < p->volume_group[i]; j++) g += p->volume_group[j] == j;
-    return p->loc_v + g;
+    return p->L.nvol ? p->loc_v + predict_volume_slot(p, i) : -1;
 }
 
 /* Local column of a muscle-set input column, or -1 (fixed factors, volume

@@ -759,15 +759,7 @@ int predict_forward_check_opts(predict_problem *p, const double *x, const predic
     if (!keep) return msk_error_set(err, "out of memory");
     memcpy(keep, p->factors, sizeof(double) * nf);
     memcpy(keep + nf, p->c_m, sizeof(double) * nc);
-    int base = L->slack0 + L->c_s; /* node 1 */
-    for (int b = 1; L->nfree && b < m->nbody; b++)
-        if (p->body_group[b] >= 0)
-            for (int ax = 0; ax < 3; ax++) p->factors[3 * b + ax] = phys(p, x, base + 3 * p->body_group[b] + ax);
-    for (int i = 0; L->nvol && i < m->nmuscle; i++) {
-        int g = 0;
-        for (int j = 0; j < p->volume_group[i]; j++) g += p->volume_group[j] == j;
-        p->c_m[i] = phys(p, x, base + L->nfree + g);
-    }
+    predict_solution_body(p, x, p->factors, p->c_m);
     int st = forward_check_body(p, x, o, r, err);
     memcpy(p->factors, keep, sizeof(double) * nf);
     memcpy(p->c_m, keep + nf, sizeof(double) * nc);

@@ -97,6 +97,13 @@ struct predict_problem {
 
 /* Global index of local variable `loc` of collocation node n (1 .. 3N). */
 int predict_local_global(const predict_problem *p, int n, int loc);
+/* Slot of muscle i's free volume factor among the free ones (one per
+ * left/right pair). */
+int predict_volume_slot(const predict_problem *p, int i);
+/* The body of solution x: factors (nbody x 3) and c_m (nmuscle) as the
+ * problem's fixed ones, with the free ones taken from node 1 (tied at every
+ * node). */
+void predict_solution_body(const predict_problem *p, const double *x, double *factors, double *c_m);
 
 /* Initial guess (spec 6.7) into x (NLP values). */
 int predict_initial_guess(predict_problem *p, double *x, msk_error *err);

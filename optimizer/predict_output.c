@@ -165,36 +165,40 @@ static int write_free_variables(predict_problem *p, const double *x, const char 
     const msk_model *m = p->model;
     const predict_layout *L = &p->L;
     char path[4096];
-    int base = L->slack0 + L->c_s; /* node 1 */
+    double *factors = malloc(sizeof(double) * (3 * (size_t)m->nbody + (size_t)m->nmuscle));
+    if (!factors) return msk_error_set(err, "out of memory");
+    double *c_m = factors + 3 * m->nbody;
+    predict_solution_body(p, x, factors, c_m);
+    int st = MSK_OK;
     if (L->nfree) {
         snprintf(path, sizeof path, "%s/scales.tsv", out_dir);
         FILE *f;
         msk_atomic_file *a = msk_atomic_open(path, &f, err);
-        if (!a) return MSK_FAIL;
-        fprintf(f, "body\tx\ty\tz\n");
-        for (int b = 1; b < m->nbody; b++) {
-            int g = p->body_group[b];
-            if (g < 0) continue;
-            fprintf(f, "%s", MSK_NAME(m, m->bodies[b].name));
-            for (int ax = 0; ax < 3; ax++) fprintf(f, "\t%.10g", phys(p, x, base + 3 * g + ax));
-            fputc('\n', f);
+        if (!a) st = MSK_FAIL;
+        if (a) {
+            fprintf(f, "body\tx\ty\tz\n");
+            for (int b = 1; b < m->nbody; b++) {
+                if (p->body_group[b] < 0) continue;
+                fprintf(f, "%s", MSK_NAME(m, m->bodies[b].name));
+                for (int ax = 0; ax < 3; ax++) fprintf(f, "\t%.10g", factors[3 * b + ax]);
+                fputc('\n', f);
+            }
+            st = msk_atomic_commit(a, err);
         }
-        if (msk_atomic_commit(a, err)) return MSK_FAIL;
     }
-    if (L->nvol) {
+    if (st == MSK_OK && L->nvol) {
         snprintf(path, sizeof path, "%s/volumes.tsv", out_dir);
         FILE *f;
         msk_atomic_file *a = msk_atomic_open(path, &f, err);
-        if (!a) return MSK_FAIL;
-        fprintf(f, "muscle\tfactor\n");
-        for (int i = 0; i < m->nmuscle; i++) {
-            int g = 0;
-            for (int j = 0; j < p->volume_group[i]; j++) g += p->volume_group[j] == j;
-            fprintf(f, "%s\t%.10g\n", MSK_NAME(m, m->muscles[i].name), phys(p, x, base + L->nfree + g));
+        if (!a) st = MSK_FAIL;
+        if (a) {
+            fprintf(f, "muscle\tfactor\n");
+            for (int i = 0; i < m->nmuscle; i++) fprintf(f, "%s\t%.10g\n", MSK_NAME(m, m->muscles[i].name), c_m[i]);
+            st = msk_atomic_commit(a, err);
         }
-        if (msk_atomic_commit(a, err)) return MSK_FAIL;
     }
-    return MSK_OK;
+    free(factors);
+    return st;
 }
 
 int predict_write_outputs(predict_problem *p, const double *x, const char *out_dir, msk_error *err)

@@ -5,7 +5,11 @@
  * tolerance (issue 16: "the ties and constraints hold at the solution").
  * Then a resume from that solution (as `--resume` does from a saved
  * iterate: only x, Ipopt's warm start of predict_solver_options) stays
- * at the optimum within a few iterations (issue 15). */
+ * at the optimum within a few iterations (issue 15). And the forward check
+ * of that solution works on its own body (54 kg here, the generic one is
+ * 75.2 kg): the forward right-hand side at the collocation states gives
+ * the NLP's own accelerations and tendon force rates (issue 16: sim3's
+ * check drifted 411 deg within 6 ms while it integrated the generic body). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -14,6 +18,7 @@
 #include "check.h"
 #include "nlp.h"
 #include "predict.h"
+#include "predict_forward.h"
 #include "predict_run.h"
 #include "test_util.h"
 
@@ -45,6 +50,29 @@ static void check_resume(const nlp *np, const double *x, const nlp_result *r, co
     CHECK(fabs(s2.body_mass - s->body_mass) <= 1e-3 * s->body_mass);
     CHECK(fabs(s2.tf - s->tf) <= 1e-3 * s->tf);
     free(y);
+}
+
+/* The local defect of the forward check at the solution x: the forward
+ * model's qddot and dfT/dt at the collocation states against x's slacks.
+ * The joint and equilibrium equations hold there to Ipopt's tolerance, so
+ * they agree closely if and only if the model is x's own body. */
+static void check_forward_body(predict_problem *p, const double *x, double body_mass)
+{
+    msk_error err;
+    predict_forward_options fo;
+    predict_forward_options_default(&fo);
+    fo.max_seconds = 30.0;
+    predict_forward_result fr;
+    CHECK(predict_forward_check_opts(p, x, &fo, &fr, &err) == MSK_OK);
+    double qdd = 0.0;
+    for (int c = 0; c < fr.nq; c++) qdd = isnan(fr.qdd_defect[c]) ? INFINITY : fmax(qdd, fr.qdd_defect[c]);
+    printf("forward check of the solution: local defect %.3g (m or rad)/s^2 in qddot, %.3g 1/s in dfT/dt; "
+           "body weight %.1f N\n",
+           qdd, fr.dft_defect, fr.body_weight);
+    CHECK(qdd <= 1.0);
+    CHECK(fr.dft_defect <= 1e-2);
+    CHECK(fabs(fr.body_weight - body_mass * 9.80665) <= 1e-6 * fr.body_weight);
+    predict_forward_result_free(&fr);
 }
 
 int main(void)
@@ -86,6 +114,7 @@ int main(void)
     CHECK(lo >= 0.8 - 1e-9 && hi <= 1.2 + 1e-9);
     CHECK(fabs(s.height - 1.76) <= 1e-5);
     CHECK(s.bmi >= 17.5 - 1e-4 && s.bmi <= 25.5 + 1e-4);
+    check_forward_body(p, x, s.body_mass);
     check_resume(np, x, &r, &s, p);
     free(x);
     predict_destroy(p);

@@ -1070,6 +1070,19 @@ static void volume_eval(void *ctx, const double *x, double *g)
     g[0] = v / p->volume_total;
 }
 
+/* The same ratio for reports, also with fixed volume factors (p->c_m), at
+ * body mass factor k_mass. */
+static double volume_ratio(const predict_problem *p, const double *x, double k_mass)
+{
+    double v = 0, v0 = 0;
+    for (int i = 0; i < p->L.nm; i++) {
+        double c = p->L.nvol ? X(p, x, free_var(p, 1, p->L.nfree + free_volume_local(p, i) - p->loc_v)) : p->c_m[i];
+        v += c * muscle_volume(p, i);
+        v0 += muscle_volume(p, i);
+    }
+    return k_mass * v / v0;
+}
+
 static void volume_jac(void *ctx, const double *x, double *jac)
 {
     const predict_problem *p = ctx;
@@ -1250,6 +1263,7 @@ void predict_summarise(predict_problem *p, const double *x, predict_summary *s)
         evaluate_nodes(p, x, 0);
     }
     s->bmi = s->height > 0 ? s->body_mass / (s->height * s->height) : NAN;
+    s->volume_ratio = volume_ratio(p, x, s->body_mass / 75.2);
     double *terms = &s->J_metabolic;
     for (int n = 1; n < L->nnode; n++) {
         double wn = node_weight(p, n, tf);

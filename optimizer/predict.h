@@ -99,11 +99,13 @@ const double *predict_accepted(const predict_problem *p);
 
 /* Quantities of a solution x for reports: speed D / tf (m/s), tf, step
  * length D, body mass 75.2 k_mass, the objective's terms (spec 6.5), the
- * metabolic energy per half cycle (J) and kcal for a marathon (spec 4). */
+ * metabolic energy per half cycle (J) and kcal for a marathon (spec 4), the
+ * total muscle volume against the generic one. */
 typedef struct predict_summary {
     double speed, tf, step_length, frequency, body_mass, height, bmi;
     double objective, J, J_metabolic, J_activation, J_arm, J_acceleration, J_passive, J_control;
     double energy_muscle, energy_basal, kcal, kcal_muscle;
+    double volume_ratio;             /* sum k_mass c_m V0 / sum V0 (spec 6.6) */
 } predict_summary;
 void predict_summarise(predict_problem *p, const double *x, predict_summary *s);
 

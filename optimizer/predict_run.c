@@ -117,6 +117,7 @@ static int write_summary(const char *path, const predict_run_args *a, const pred
     fprintf(f, "  \"speed\": %.6f,\n  \"final_time\": %.6f,\n  \"step_length\": %.6f,\n  \"step_frequency\": %.6f,\n",
             s->speed, s->tf, s->step_length, s->frequency);
     fprintf(f, "  \"body_mass\": %.6f,\n  \"height\": %.6f,\n  \"bmi\": %.6f,\n", s->body_mass, s->height, s->bmi);
+    fprintf(f, "  \"total_volume_ratio\": %.6f,\n", s->volume_ratio);
     fprintf(f, "  \"metabolic_energy_per_half_cycle_J\": %.6f,\n  \"basal_energy_per_half_cycle_J\": %.6f,\n",
             s->energy_muscle, s->energy_basal);
     fprintf(f, "  \"marathon_kcal\": %.3f,\n  \"marathon_kcal_muscle\": %.3f,\n", s->kcal, s->kcal_muscle);

@@ -256,11 +256,13 @@ target_compile_definitions(test_predict_forward PRIVATE
 set_tests_properties(test_predict_forward PROPERTIES TIMEOUT 300)
 
 # test_predict_solution: a free-shape marathon solved on a 2-interval mesh;
-# the ties, bounds, height and BMI hold at the solution (issue 16).
+# the ties, bounds, height and BMI hold at the solution, its forward check
+# uses its own body, a resume stays at it; a free-volume marathon on 4
+# intervals: ties, bounds, twins and total volume (issue 16).
 target_link_libraries(test_predict_solution PRIVATE optimizer_core)
 target_compile_definitions(test_predict_solution PRIVATE
                            MSK_WEIGHTS_DEFAULT="${CMAKE_SOURCE_DIR}/weights/Hamner_modified")
-set_tests_properties(test_predict_solution PROPERTIES TIMEOUT 600)
+set_tests_properties(test_predict_solution PROPERTIES TIMEOUT 1200)
 
 # optimizer table1 end to end on a tiny mesh.
 add_test(NAME table1_cli

@@ -9,7 +9,10 @@
  * of that solution works on its own body (54 kg here, the generic one is
  * 75.2 kg): the forward right-hand side at the collocation states gives
  * the NLP's own accelerations and tendon force rates (issue 16: sim3's
- * check drifted 411 deg within 6 ms while it integrated the generic body). */
+ * check drifted 411 deg within 6 ms while it integrated the generic body).
+ * Last a free-volume marathon on a 4-interval mesh: the volume factors tied,
+ * in [1, 1.2], each muscle's equal to its mirror twin's, and the total
+ * volume within 5 % of the generic one. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -19,6 +22,7 @@
 #include "nlp.h"
 #include "predict.h"
 #include "predict_forward.h"
+#include "predict_internal.h"
 #include "predict_run.h"
 #include "test_util.h"
 
@@ -75,6 +79,68 @@ static void check_forward_body(predict_problem *p, const double *x, double body_
     predict_forward_result_free(&fr);
 }
 
+/* Largest difference of free variable f (at offset off of each node's slacks) from
+ * its node-1 value, and its range over the nodes. */
+static double tie_spread(predict_problem *p, const double *x, int off, int nf, double *lo, double *hi)
+{
+    const predict_layout *L = predict_get_layout(p);
+    double tie = 0.0;
+    *lo = INFINITY, *hi = -INFINITY;
+    for (int f = 0; f < nf; f++) {
+        double v1 = predict_physical(p, x, L->slack0 + off + f);
+        for (int n = 1; n < L->nnode; n++) {
+            double v = predict_physical(p, x, L->slack0 + (n - 1) * L->nslack + off + f);
+            tie = fmax(tie, fabs(v - v1));
+            *lo = fmin(*lo, v);
+            *hi = fmax(*hi, v);
+        }
+    }
+    return tie;
+}
+
+/* spec 6.6 "strength training" solved: ties, bounds, twins, total volume. */
+static void check_free_volumes(const char *model)
+{
+    /* mesh 4: on 2 intervals Ipopt had not converged after 3000 iterations,
+       on 4 it converges in ~320 */
+    predict_config c = {PREDICT_MARATHON, 4, model, getenv("MSK_WEIGHTS") ? getenv("MSK_WEIGHTS") : MSK_WEIGHTS_DEFAULT,
+                        test_shared_dir(), NULL, NULL, NULL, 1, 0, 0.0, 1, 0};
+    msk_error err;
+    predict_problem *p = predict_create(&c, &err);
+    if (!p) {
+        fprintf(stderr, "FAIL: %s\n", err.message);
+        CHECK(0);
+        return;
+    }
+    const nlp *np = predict_nlp(p);
+    const predict_layout *L = predict_get_layout(p);
+    double *x = malloc(sizeof(double) * np->nx);
+    nlp_options o = predict_solver_options(3000, 0);
+    nlp_result r = {0};
+    CHECK(nlp_solve(np, &o, x, &r, &err) == MSK_OK);
+    CHECK(r.status == 0 || r.status == 1);
+    double lo, hi, tie = tie_spread(p, x, L->c_v, L->nvol, &lo, &hi);
+    int nm = p->model->nmuscle;
+    double *factors = malloc(sizeof(double) * 3 * p->model->nbody), *c_m = malloc(sizeof(double) * nm);
+    predict_solution_body(p, x, factors, c_m);
+    double twin = 0.0;
+    for (int i = 0; i < nm; i++) twin = fmax(twin, fabs(c_m[i] - c_m[p->mirror_muscle[i]]));
+    predict_summary s;
+    predict_summarise(p, x, &s);
+    printf("free-volume marathon, mesh 4: status %d after %d iterations; %d volume factors tied to %.1e, in "
+           "[%.4f, %.4f]; twins differ by %.1e; total volume %.5f of the generic\n",
+           r.status, r.iterations, L->nvol, tie, lo, hi, twin, s.volume_ratio);
+    CHECK(L->nvol == 46);
+    CHECK(tie <= 1e-5);
+    CHECK(lo >= 1.0 - 1e-9 && hi <= 1.2 + 1e-9);
+    CHECK(twin == 0.0);
+    CHECK(s.volume_ratio >= 0.95 - 1e-5 && s.volume_ratio <= 1.05 + 1e-5);
+    free(factors);
+    free(c_m);
+    free(x);
+    predict_destroy(p);
+}
+
 int main(void)
 {
     char model[4096];
@@ -94,17 +160,8 @@ int main(void)
     nlp_result r = {0};
     CHECK(nlp_solve(np, &o, x, &r, &err) == MSK_OK);
     CHECK(r.status == 0 || r.status == 1);
-    double tie = 0.0, lo = INFINITY, hi = -INFINITY;
     CHECK(L->nfree == 12);
-    for (int f = 0; f < L->nfree; f++) {
-        double v1 = predict_physical(p, x, L->slack0 + L->c_s + f);
-        for (int n = 1; n < L->nnode; n++) {
-            double v = predict_physical(p, x, L->slack0 + (n - 1) * L->nslack + L->c_s + f);
-            tie = fmax(tie, fabs(v - v1));
-            lo = fmin(lo, v);
-            hi = fmax(hi, v);
-        }
-    }
+    double lo, hi, tie = tie_spread(p, x, L->c_s, L->nfree, &lo, &hi);
     predict_summary s;
     predict_summarise(p, x, &s);
     printf("free-shape marathon, mesh 2: status %d after %d iterations; factors tied to %.1e, in [%.4f, %.4f]; "
@@ -118,5 +175,6 @@ int main(void)
     check_resume(np, x, &r, &s, p);
     free(x);
     predict_destroy(p);
+    check_free_volumes(model);
     return check_report("test_predict_solution");
 }

@@ -196,32 +196,12 @@ int cap_problem_setup(cap_problem *cp, const msk_model *g, const cap_networks *n
     return status;
 }
 
-/* l~M and cos(alpha) at F~T with their derivatives (the floors of the core
- * are kept: outside them the derivatives are those of the floored value). */
-static void fiber(const msk_muscle_params *p, double ft, double l_mt, double *lm, double *dlm, double *ca,
-                  double *dca)
-{
-    double s = ft + MSK_MUSCLE_TENDON_C3, ds = 1;
-    if (!(s > 1e-9)) s = 1e-9, ds = 0;
-    double lt = p->l_ts * (log(s / MSK_MUSCLE_TENDON_C1) / p->kT + MSK_MUSCLE_TENDON_C2);
-    double dlt = p->l_ts * ds / (p->kT * s);
-    double h = p->l_opt * sin(p->alpha0);
-    double w = l_mt - lt, dw = -dlt;
-    if (!(w > 1e-3 * p->l_opt)) w = 1e-3 * p->l_opt, dw = 0;
-    double l = sqrt(w * w + h * h);
-    double dl = w * dw / l;
-    *lm = l / p->l_opt;
-    *dlm = dl / p->l_opt;
-    *ca = w / l;
-    *dca = (dw * l - w * dl) / (l * l);
-}
-
 static void eq_eval(void *ctx, const double *x, double *g)
 {
     const cap_problem *cp = ctx;
     for (int j = 0; j < cp->n; j++) {
         double a = x[cp->a_adr + j], ft = x[cp->ft_adr + j], lm, dlm, ca, dca;
-        fiber(&cp->p[j], ft, cp->l_mt[j], &lm, &dlm, &ca, &dca);
+        msk_muscle_fiber_length_d(&cp->p[j], ft, cp->l_mt[j], &lm, &dlm, &ca, &dca);
         g[j] = ft - ca * (a * msk_muscle_active_fl(lm, NULL) * cp->fv0 + msk_muscle_passive_fl(lm, NULL));
     }
 }
@@ -231,7 +211,7 @@ static void eq_jac(void *ctx, const double *x, double *jac)
     const cap_problem *cp = ctx;
     for (int j = 0; j < cp->n; j++) {
         double a = x[cp->a_adr + j], ft = x[cp->ft_adr + j], lm, dlm, ca, dca, dfl, dpe;
-        fiber(&cp->p[j], ft, cp->l_mt[j], &lm, &dlm, &ca, &dca);
+        msk_muscle_fiber_length_d(&cp->p[j], ft, cp->l_mt[j], &lm, &dlm, &ca, &dca);
         double fl = msk_muscle_active_fl(lm, &dfl), pe = msk_muscle_passive_fl(lm, &dpe);
         double inner = a * fl * cp->fv0 + pe;
         jac[2 * j] = -ca * fl * cp->fv0;                                       /* d/da  */

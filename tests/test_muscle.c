@@ -166,6 +166,17 @@ static void test_tendon_dynamics(const msk_model *g)
             TEST_CHECK(fabs(fd - info.v_m) < 1e-6 * fmax(1e-3, fabs(info.v_m)),
                        "%s: fibre velocity %.12g, d l_M/dt by differences %.12g (a %g F %g v_mt %g)", names[k],
                        info.v_m, fd, a, ft, v_mt);
+            /* msk_muscle_fiber_length_d: the same values, and its d/dF~T against
+               central differences. */
+            double lmd, dlm, cad, dca, cp, cm, lnp, lnm, e = 1e-6;
+            msk_muscle_fiber_length_d(&p, ft, l_mt, &lmd, &dlm, &cad, &dca);
+            TEST_CHECK(lmd == info.lm_norm && cad == info.cos_alpha, "%s: fibre_length_d values", names[k]);
+            msk_muscle_fiber_length(&p, ft + e, l_mt, &cp, &lnp);
+            msk_muscle_fiber_length(&p, ft - e, l_mt, &cm, &lnm);
+            TEST_CHECK(fabs((lnp - lnm) / (2 * e) - dlm) <= 1e-6 * fmax(1.0, fabs(dlm)),
+                       "%s: d l~M/dF~T %.12g, by differences %.12g", names[k], dlm, (lnp - lnm) / (2 * e));
+            TEST_CHECK(fabs((cp - cm) / (2 * e) - dca) <= 1e-6 * fmax(1.0, fabs(dca)),
+                       "%s: d cos(alpha)/dF~T %.12g, by differences %.12g", names[k], dca, (cp - cm) / (2 * e));
             /* Tendon velocity = l_ts d(l~T)/dt. */
             double ltp = msk_muscle_tendon_fl_inverse(ft + dt * rate, p.kT);
             double ltm = msk_muscle_tendon_fl_inverse(ft - dt * rate, p.kT);

@@ -155,6 +155,22 @@ double msk_muscle_fiber_length(const msk_muscle_params *p, double ft, double l_m
     return lm;
 }
 
+void msk_muscle_fiber_length_d(const msk_muscle_params *p, double ft, double l_mt, double *lm_norm,
+                               double *dlm_dft, double *cos_alpha, double *dcos_dft)
+{
+    int floored = 0;
+    double lt_norm = tendon_length(p, ft, &floored);
+    double dlt = floored ? 0.0 : p->l_ts / (p->kT * (ft + C3)); /* d l_T / d F~T */
+    floored = 0;
+    double c, l = fiber(p, lt_norm, l_mt, &c, &floored);
+    double w = floored ? FIBER_FLOOR * p->l_opt : l_mt - p->l_ts * lt_norm; /* fiber()'s */
+    double dw = floored ? 0.0 : -dlt, dl = w * dw / l;
+    *lm_norm = l / p->l_opt;
+    *dlm_dft = dl / p->l_opt;
+    *cos_alpha = c;
+    *dcos_dft = (dw * l - w * dl) / (l * l);
+}
+
 double msk_muscle_tendon_force_rate(const msk_muscle_params *p, double a, double ft, double l_mt, double v_mt,
                                     msk_muscle_info *info)
 {

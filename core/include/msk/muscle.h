@@ -117,6 +117,11 @@ typedef struct msk_muscle_info {
  * (lm_norm may be NULL). */
 double msk_muscle_fiber_length(const msk_muscle_params *p, double ft, double l_mt,
                                double *cos_alpha, double *lm_norm);
+/* Normalised fibre length and cos(alpha) at (ft, l_mt) with their
+ * derivatives w.r.t. ft (those of the floored value where a floor is
+ * active: zero). */
+void msk_muscle_fiber_length_d(const msk_muscle_params *p, double ft, double l_mt, double *lm_norm,
+                               double *dlm_dft, double *cos_alpha, double *dcos_dft);
 
 /* dF~T/dt of the explicit formulation at (a, F~T, l_mt, v_mt); info may be
  * NULL. */

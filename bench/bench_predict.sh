@@ -6,6 +6,8 @@
 # and 1.67 h / 920 iterations / 3267 kcal, on 10 threads). Long: tens of
 # minutes; not part of ctest. MSK_SHARED for the model; MSK_BENCH_CASES picks
 # the cases (default "sim1 sim2"); a case already solved in OUT is not re-run.
+# MSK_IPOPT_OPTIONS (name=value,...) reaches Ipopt over the built-in options,
+# e.g. mumps_pivtol=1e-3,mumps_pivtolmax=1e-3 (README); printed with the table.
 set -euo pipefail
 build=${1:-build}
 out=${2:-reports/Hamner_modified/bench}
@@ -20,6 +22,7 @@ for name in $cases; do
         --threads 2 --out "$out/$name" 2>"$out/$name/log.txt" >/dev/null
 done
 get() { sed -n "s/.*\"$2\": \"\{0,1\}\([^\",]*\).*/\1/p" "$out/$1/summary.json" | head -1; }
+echo "ipopt options over the built-in ones: ${MSK_IPOPT_OPTIONS:-none}"
 printf 'case\tstatus\titerations\twall_min\tauthors_wall_min\tspeed_m_s\tauthors_speed\tkcal\tauthors_kcal\n'
 for name in $cases; do
     case $name in sim1) authors="152 8.129 3677" ;; sim2) authors="100 3.33 3267" ;; esac

@@ -98,27 +98,40 @@ static double tie_spread(predict_problem *p, const double *x, int off, int nf, d
     return tie;
 }
 
-/* spec 6.6 "strength training" solved: ties, bounds, twins, total volume. */
-static void check_free_volumes(const char *model)
+/* A marathon on `mesh` intervals (free shape or free volumes) solved from
+ * the guess with `optimizer predict`'s options; NULL if it could not be
+ * set up. *x is the solution (malloc'd), r Ipopt's result. */
+static predict_problem *solve_marathon(const char *model, int mesh, int shape_free, int volume_free, double **x,
+                                       nlp_result *r)
 {
-    /* mesh 4: on 2 intervals Ipopt had not converged after 3000 iterations,
-       on 4 it converges in ~320 */
-    predict_config c = {PREDICT_MARATHON, 4, model, getenv("MSK_WEIGHTS") ? getenv("MSK_WEIGHTS") : MSK_WEIGHTS_DEFAULT,
-                        test_shared_dir(), NULL, NULL, NULL, 1, 0, 0.0, 1, 0};
+    predict_config c = {PREDICT_MARATHON, mesh, model, getenv("MSK_WEIGHTS") ? getenv("MSK_WEIGHTS") : MSK_WEIGHTS_DEFAULT,
+                        test_shared_dir(), NULL, NULL, NULL, 1, shape_free, 0.0, volume_free, 0};
     msk_error err;
     predict_problem *p = predict_create(&c, &err);
     if (!p) {
         fprintf(stderr, "FAIL: %s\n", err.message);
         CHECK(0);
-        return;
+        return NULL;
     }
     const nlp *np = predict_nlp(p);
-    const predict_layout *L = predict_get_layout(p);
-    double *x = malloc(sizeof(double) * np->nx);
+    *x = malloc(sizeof(double) * np->nx);
     nlp_options o = predict_solver_options(3000, 0);
-    nlp_result r = {0};
-    CHECK(nlp_solve(np, &o, x, &r, &err) == MSK_OK);
-    CHECK(r.status == 0 || r.status == 1);
+    *r = (nlp_result){0};
+    CHECK(nlp_solve(np, &o, *x, r, &err) == MSK_OK);
+    CHECK(r->status == 0 || r->status == 1);
+    return p;
+}
+
+/* spec 6.6 "strength training" solved: ties, bounds, twins, total volume. */
+static void check_free_volumes(const char *model)
+{
+    /* mesh 4: on 2 intervals Ipopt had not converged after 3000 iterations,
+       on 4 it converges in ~320 */
+    double *x;
+    nlp_result r;
+    predict_problem *p = solve_marathon(model, 4, 0, 1, &x, &r);
+    if (!p) return;
+    const predict_layout *L = predict_get_layout(p);
     double lo, hi, tie = tie_spread(p, x, L->c_v, L->nvol, &lo, &hi);
     int nm = p->model->nmuscle;
     double *factors = malloc(sizeof(double) * 3 * p->model->nbody), *c_m = malloc(sizeof(double) * nm);
@@ -145,21 +158,12 @@ int main(void)
 {
     char model[4096];
     test_shared_path(model, sizeof model, "models/Hamner_modified.osim");
-    predict_config c = {PREDICT_MARATHON, 2, model, getenv("MSK_WEIGHTS") ? getenv("MSK_WEIGHTS") : MSK_WEIGHTS_DEFAULT,
-                        test_shared_dir(), NULL, NULL, NULL, 1, 1, 0.0, 0, 0};
-    msk_error err;
-    predict_problem *p = predict_create(&c, &err);
-    if (!p) {
-        fprintf(stderr, "FAIL: %s\n", err.message);
-        return 1;
-    }
+    double *x;
+    nlp_result r;
+    predict_problem *p = solve_marathon(model, 2, 1, 0, &x, &r);
+    if (!p) return check_report("test_predict_solution");
     const nlp *np = predict_nlp(p);
     const predict_layout *L = predict_get_layout(p);
-    double *x = malloc(sizeof(double) * np->nx);
-    nlp_options o = predict_solver_options(3000, 0);
-    nlp_result r = {0};
-    CHECK(nlp_solve(np, &o, x, &r, &err) == MSK_OK);
-    CHECK(r.status == 0 || r.status == 1);
     CHECK(L->nfree == 12);
     double lo, hi, tie = tie_spread(p, x, L->c_s, L->nfree, &lo, &hi);
     predict_summary s;

@@ -45,6 +45,7 @@ struct predict_forward_model {
     double *y0;                      /* node 0, physical                     */
     double *adot, *earm;             /* N x nm, N x narm                     */
     double *res;                     /* nnode x nres (node 0 := node 1)      */
+    double *factors, *c_m;           /* the solution's body: nbody x 3, nm   */
     double *lambda, k_mass;
     fwd_muscle *mus;
     double *l_mt, *v_mt, *dft_last;  /* nm                                   */
@@ -73,7 +74,8 @@ static double node_time(const predict_problem *p, int n, double tf)
 void predict_forward_model_destroy(predict_forward_model *m)
 {
     if (!m) return;
-    free(m->y0); free(m->adot); free(m->earm); free(m->res); free(m->lambda); free(m->mus);
+    free(m->y0); free(m->adot); free(m->earm); free(m->res); free(m->factors); free(m->c_m); free(m->lambda);
+    free(m->mus);
     free(m->l_mt); free(m->v_mt); free(m->dft_last);
     msk_skeleton_data_destroy(m->sd);
     msk_muscle_set_data_destroy(m->md);
@@ -103,6 +105,8 @@ predict_forward_model *predict_forward_model_create(predict_problem *p, const do
     m->adot = malloc(sizeof(double) * ((size_t)L->N * nm + 1));
     m->earm = malloc(sizeof(double) * ((size_t)L->N * L->narm + 1));
     m->res = calloc((size_t)L->nnode * L->nres + 1, sizeof(double));
+    m->factors = malloc(sizeof(double) * 3 * (size_t)mo->nbody);
+    m->c_m = malloc(sizeof(double) * nm);
     m->lambda = malloc(sizeof(double) * nm);
     m->mus = calloc((size_t)nm, sizeof *m->mus);
     m->l_mt = malloc(sizeof(double) * nm);
@@ -122,7 +126,7 @@ predict_forward_model *predict_forward_model_create(predict_problem *p, const do
     m->G = malloc(sizeof(double) * (size_t)nq * n);
     m->Jd = malloc(sizeof(double) * (size_t)n * n);
     m->col = malloc(sizeof(double) * nq);
-    if (!m->y0 || !m->adot || !m->earm || !m->res || !m->lambda || !m->mus || !m->l_mt || !m->v_mt ||
+    if (!m->y0 || !m->adot || !m->earm || !m->res || !m->factors || !m->c_m || !m->lambda || !m->mus || !m->l_mt || !m->v_mt ||
         !m->dft_last || !m->sd || !m->md || !m->skel_out || !m->skel_jac || !m->chol || !m->zero || !m->mus_x ||
         !m->mus_out || !m->mus_jac || !m->ytmp || !m->D || !m->G || !m->Jd || !m->col) {
         predict_forward_model_destroy(m);
@@ -138,7 +142,10 @@ predict_forward_model *predict_forward_model_create(predict_problem *p, const do
     for (int nd = 1; nd < L->nnode; nd++)
         for (int i = 0; i < L->nres; i++) m->res[nd * L->nres + i] = phys(p, x, L->slack0 + (nd - 1) * L->nslack + L->c_res + i);
     for (int i = 0; i < L->nres; i++) m->res[i] = m->res[L->nres + i];
-    msk_muscle_set_scaling(p->ms, m->md, p->factors, m->lambda, &m->k_mass, NULL, NULL);
+    /* with free factors or volumes the solution's own (node 1's), else the
+       generic body would be integrated under the optimised body's controls */
+    predict_solution_body(p, x, m->factors, m->c_m);
+    msk_muscle_set_scaling(p->ms, m->md, m->factors, m->lambda, &m->k_mass, NULL, NULL);
     for (int i = 0; i < nm; i++) {
         fwd_muscle *f = &m->mus[i];
         const msk_muscle *mm = &mo->muscles[i];
@@ -148,7 +155,7 @@ predict_forward_model *predict_forward_model_create(predict_problem *p, const do
         f->nfactor = f->nin - f->ncm;
         for (int k = 0; k < f->nin; k++) {
             int src = p->nets.source[i][k];
-            if (k < f->nfactor) f->x[k] = p->factors[src];
+            if (k < f->nfactor) f->x[k] = m->factors[src];
             else f->coord[k - f->nfactor] = -1 - src;
         }
         f->par = (msk_muscle_point_params){mm->f_iso, mm->l_opt, mm->l_ts, mm->pennation, p->sigma[i], p->slow[i],
@@ -301,18 +308,18 @@ int predict_forward_rhs(predict_forward_model *m, int k, double t, const double 
     }
     double *dft = ydot + L->s_ft;
     for (int i = 0; i < nm; i++) {
-        dft[i] = solve_rate(m, i, a[i], ft[i], p->c_m[i]);
+        dft[i] = solve_rate(m, i, a[i], ft[i], m->c_m[i]);
         if (!isfinite(dft[i])) return 1;
     }
     /* the muscle set at the roots: torques (and its residuals, a check) */
     double *mx = m->mus_x;
     memcpy(mx + M->q, q, sizeof(double) * nq);
     memcpy(mx + M->qdot, qd, sizeof(double) * nq);
-    memcpy(mx + M->scale, p->factors + 3, sizeof(double) * 3 * (p->model->nbody - 1));
+    memcpy(mx + M->scale, m->factors + 3, sizeof(double) * 3 * (p->model->nbody - 1));
     memcpy(mx + M->activation, a, sizeof(double) * nm);
     memcpy(mx + M->tendon_force, ft, sizeof(double) * nm);
     memcpy(mx + M->tendon_force_rate, dft, sizeof(double) * nm);
-    memcpy(mx + M->volume, p->c_m, sizeof(double) * nm);
+    memcpy(mx + M->volume, m->c_m, sizeof(double) * nm);
     msk_muscle_set_eval(p->ms, m->md, mx, m->mus_out, NULL);
     const double *mo = m->mus_out;
     for (int i = 0; i < nm; i++) {
@@ -320,8 +327,8 @@ int predict_forward_rhs(predict_forward_model *m, int k, double t, const double 
         if (r > m->max_set_residual) m->max_set_residual = r;
     }
     /* skeleton: M qdd = tau_applied - tau_ID(q, qd, 0) */
-    msk_skeleton_eval(p->sk, m->sd, q, qd, m->zero, p->factors, m->skel_out, NULL);
-    msk_skeleton_mass_matrix(p->sk, m->sd, q, p->factors, m->chol);
+    msk_skeleton_eval(p->sk, m->sd, q, qd, m->zero, m->factors, m->skel_out, NULL);
+    msk_skeleton_mass_matrix(p->sk, m->sd, q, m->factors, m->chol);
     if (cholesky(m->chol, nq)) return 1;
     double res[2] = {0, 0};
     reserve_at(m, k, t, res);
@@ -356,7 +363,7 @@ int predict_forward_jacobian(predict_forward_model *m, int k, double t, const do
     if (s) return s;
     const double *q = y + L->s_q, *qd = y + L->s_qd, *qdd = m->ytmp + L->s_qd;
     msk_muscle_set_eval(p->ms, m->md, m->mus_x, m->mus_out, m->mus_jac);
-    msk_skeleton_eval(p->sk, m->sd, q, qd, qdd, p->factors, m->skel_out, m->skel_jac);
+    msk_skeleton_eval(p->sk, m->sd, q, qd, qdd, m->factors, m->skel_out, m->skel_jac);
     const int *rows = msk_muscle_set_pattern_rows(p->ms), *cols = msk_muscle_set_pattern_cols(p->ms);
     /* D = d (dfT/dt) / dy: -(d res_i / dy) / (d res_i / d dfT_i) */
     memset(m->D, 0, sizeof(double) * (size_t)nm * n);
@@ -483,7 +490,7 @@ static int is_translation(const msk_model *mo, int k)
 static void node_grf(predict_forward_model *m, const double *y, double *grf)
 {
     predict_problem *p = m->p;
-    msk_skeleton_eval(p->sk, m->sd, y + p->L.s_q, y + p->L.s_qd, m->zero, p->factors, m->skel_out, NULL);
+    msk_skeleton_eval(p->sk, m->sd, y + p->L.s_q, y + p->L.s_qd, m->zero, m->factors, m->skel_out, NULL);
     memcpy(grf, m->skel_out + p->SL.grf, sizeof(double) * 6);
 }
 
@@ -587,7 +594,7 @@ static double min_cos_alpha(const predict_forward_model *m, const double *y, con
     const predict_layout *L = &m->p->L;
     double best = INFINITY, cos_best = NAN;
     for (int i = 0; i < L->nm; i++) {
-        double in[MSK_MUSCLE_POINT_NIN] = {y[L->s_a + i], y[L->s_ft + i], dft[i], m->p->c_m[i], m->l_mt[i], m->v_mt[i],
+        double in[MSK_MUSCLE_POINT_NIN] = {y[L->s_a + i], y[L->s_ft + i], dft[i], m->c_m[i], m->l_mt[i], m->v_mt[i],
                                            m->lambda[i], m->k_mass};
         double out[MSK_MUSCLE_POINT_NOUT];
         msk_muscle_point_terms tm;
@@ -621,8 +628,8 @@ static void stop_diagnosis(predict_forward_model *m, int k, double t, const doub
     r->stop_qdd = yd[L->s_qd + r->stop_coord];
 }
 
-static int forward_check_body(predict_problem *p, const double *x, const predict_forward_options *o,
-                              predict_forward_result *r, msk_error *err)
+int predict_forward_check_opts(predict_problem *p, const double *x, const predict_forward_options *o,
+                               predict_forward_result *r, msk_error *err)
 {
     double t0 = now();
     const predict_layout *L = &p->L;
@@ -742,29 +749,6 @@ static int forward_check_body(predict_problem *p, const double *x, const predict
     predict_forward_model_destroy(m);
     r->seconds = now() - t0;
     return MSK_OK;
-}
-
-/* The forward model reads the body from p->factors and p->c_m; with free
- * factors or volumes the solution's own (node 1's: tied at every node) stand
- * there during the check, else the generic body would be integrated under
- * the optimised body's controls. */
-int predict_forward_check_opts(predict_problem *p, const double *x, const predict_forward_options *o,
-                               predict_forward_result *r, msk_error *err)
-{
-    const predict_layout *L = &p->L;
-    const msk_model *m = p->model;
-    if (!L->nfree && !L->nvol) return forward_check_body(p, x, o, r, err);
-    size_t nf = 3 * (size_t)m->nbody, nc = (size_t)m->nmuscle;
-    double *keep = malloc(sizeof(double) * (nf + nc));
-    if (!keep) return msk_error_set(err, "out of memory");
-    memcpy(keep, p->factors, sizeof(double) * nf);
-    memcpy(keep + nf, p->c_m, sizeof(double) * nc);
-    predict_solution_body(p, x, p->factors, p->c_m);
-    int st = forward_check_body(p, x, o, r, err);
-    memcpy(p->factors, keep, sizeof(double) * nf);
-    memcpy(p->c_m, keep + nf, sizeof(double) * nc);
-    free(keep);
-    return st;
 }
 
 int predict_forward_check(predict_problem *p, const double *x, predict_forward_result *out, msk_error *err)

@@ -5,8 +5,10 @@
  * the collocation trajectory over the half cycle.
  *
  * The model is the NLP's own (predict.c eval_node): the problem's skeleton
- * (paper shape rule, p->factors, its contact set), muscle set (networks,
- * sigma, slow twitch, limit torques, the gait's mtp spring-damper), c_m.
+ * (paper shape rule, its contact set), muscle set (networks, sigma, slow
+ * twitch, limit torques, the gait's mtp spring-damper), on the solution's
+ * body: its factors and c_m (predict_solution_body: the problem's fixed
+ * ones, or x's free ones).
  * State y = [q (31), qdot (31), a (92), fT (92), aArm (8)], SI units, and
  *   dq/dt    = qdot
  *   dqdot/dt = qddot from M(q) qddot = tau_applied - tau_ID(q, qdot, 0)

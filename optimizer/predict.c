@@ -198,10 +198,12 @@ static int classify_coordinates(predict_problem *p, msk_error *err)
             int b = msk_model_body(m, group_of[g][i]);
             if (b > 0) p->body_group[b] = g;
         }
-    /* a pair's free volume factor: the first of the two in model order */
-    for (int i = 0; i < m->nmuscle; i++) {
+    /* a pair's free volume factor: the first of the two in model order; its
+       slot among the free ones counts the pairs before it */
+    for (int i = 0, nslot = 0; i < m->nmuscle; i++) {
         int j = p->mirror_muscle[i];
         p->volume_group[i] = j < i ? p->volume_group[j] : i;
+        p->volume_slot[i] = j < i ? p->volume_slot[p->volume_group[i]] : nslot++;
     }
     p->tx = msk_model_coordinate(m, "pelvis_tx");
     p->ty = msk_model_coordinate(m, "pelvis_ty");
@@ -289,12 +291,7 @@ static int free_factor_local(const predict_problem *p, int b, int a)
     return p->loc_s + 3 * p->body_group[b] + a;
 }
 
-int predict_volume_slot(const predict_problem *p, int i)
-{
-    int g = 0;
-    for (int j = 0; j < p->volume_group[i]; j++) g += p->volume_group[j] == j;
-    return g;
-}
+int predict_volume_slot(const predict_problem *p, int i) { return p->volume_slot[i]; }
 
 void predict_solution_body(const predict_problem *p, const double *x, double *factors, double *c_m)
 {
@@ -1061,26 +1058,23 @@ static double muscle_volume(const predict_problem *p, int i)
     return mu->f_iso * mu->l_opt / p->sigma[i];
 }
 
-static void volume_eval(void *ctx, const double *x, double *g)
-{
-    const predict_problem *p = ctx;
-    double v = 0;
-    for (int i = 0; i < p->L.nm; i++)
-        v += p->k_mass * X(p, x, free_var(p, 1, p->L.nfree + free_volume_local(p, i) - p->loc_v)) * muscle_volume(p, i);
-    g[0] = v / p->volume_total;
-}
-
-/* The same ratio for reports, also with fixed volume factors (p->c_m), at
- * body mass factor k_mass. */
+/* That ratio at body mass factor k_mass; with fixed volume factors (p->c_m)
+ * too, for reports. */
 static double volume_ratio(const predict_problem *p, const double *x, double k_mass)
 {
     double v = 0, v0 = 0;
     for (int i = 0; i < p->L.nm; i++) {
-        double c = p->L.nvol ? X(p, x, free_var(p, 1, p->L.nfree + free_volume_local(p, i) - p->loc_v)) : p->c_m[i];
-        v += c * muscle_volume(p, i);
+        double c = p->L.nvol ? X(p, x, free_var(p, 1, p->L.nfree + predict_volume_slot(p, i))) : p->c_m[i];
+        v += k_mass * c * muscle_volume(p, i);
         v0 += muscle_volume(p, i);
     }
-    return k_mass * v / v0;
+    return v / v0;
+}
+
+static void volume_eval(void *ctx, const double *x, double *g)
+{
+    const predict_problem *p = ctx;
+    g[0] = volume_ratio(p, x, p->k_mass);
 }
 
 static void volume_jac(void *ctx, const double *x, double *jac)
@@ -1089,7 +1083,7 @@ static void volume_jac(void *ctx, const double *x, double *jac)
     (void)x;
     for (int f = 0; f < p->L.nvol; f++) jac[f] = 0.0;
     for (int i = 0; i < p->L.nm; i++) {
-        int f = free_volume_local(p, i) - p->loc_v;
+        int f = predict_volume_slot(p, i);
         jac[f] += p->k_mass * muscle_volume(p, i) / p->volume_total * p->scale[free_var(p, 1, p->L.nfree + f)];
     }
 }

@@ -79,6 +79,7 @@ struct predict_problem {
     int *node_row, *node_col;        /* node_nnz                              */
     int loc_q, loc_qd, loc_a, loc_ft, loc_arm, loc_qdd, loc_dft, loc_res, loc_s, loc_v, loc_adot, loc_earm;
     int volume_group[256];           /* free volume factor of each muscle     */
+    int volume_slot[256];            /* its slot among the free ones          */
     double volume_total;             /* sum of the generic volumes V0         */
     int body_group[256];             /* free-factor group of each body (-1: none) */
     double generic_mass;             /* sum of the model's segment masses     */

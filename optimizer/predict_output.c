@@ -175,7 +175,7 @@ static int write_free_variables(predict_problem *p, const double *x, const char 
         FILE *f;
         msk_atomic_file *a = msk_atomic_open(path, &f, err);
         if (!a) st = MSK_FAIL;
-        if (a) {
+        else {
             fprintf(f, "body\tx\ty\tz\n");
             for (int b = 1; b < m->nbody; b++) {
                 if (p->body_group[b] < 0) continue;
@@ -191,7 +191,7 @@ static int write_free_variables(predict_problem *p, const double *x, const char 
         FILE *f;
         msk_atomic_file *a = msk_atomic_open(path, &f, err);
         if (!a) st = MSK_FAIL;
-        if (a) {
+        else {
             fprintf(f, "muscle\tfactor\n");
             for (int i = 0; i < m->nmuscle; i++) fprintf(f, "%s\t%.10g\n", MSK_NAME(m, m->muscles[i].name), c_m[i]);
             st = msk_atomic_commit(a, err);

@@ -15,7 +15,10 @@
 #include "predict_internal.h"
 #include "predict_run.h"
 
-#define ITERATE_MAGIC "MSKITER1"
+/* MSKITER2 files carry the solve's phase (see predict_solve); MSKITER1
+   files (earlier builds) are read as phase 1. */
+#define ITERATE_MAGIC "MSKITER2"
+#define ITERATE_MAGIC_V1 "MSKITER1"
 #define SAVE_EVERY 10
 
 static double now(void)
@@ -25,27 +28,29 @@ static double now(void)
     return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
-/* ---- iterate files: magic, nx, task, mesh, then nx doubles ---------------- */
-static int write_vector(const char *path, const predict_problem *p, const double *x, msk_error *err)
+/* ---- iterate files: magic, nx, task, mesh, phase, then nx doubles -------- */
+static int write_vector(const char *path, const predict_problem *p, const double *x, int phase, msk_error *err)
 {
     FILE *f;
     msk_atomic_file *a = msk_atomic_open(path, &f, err);
     if (!a) return MSK_FAIL;
-    int head[3] = {p->L.nx, (int)p->cfg.task, p->L.N};
+    int head[4] = {p->L.nx, (int)p->cfg.task, p->L.N, phase};
     fwrite(ITERATE_MAGIC, 1, 8, f);
     fwrite(head, sizeof head, 1, f);
     fwrite(x, sizeof(double), (size_t)p->L.nx, f);
     return msk_atomic_commit(a, err);
 }
 
-/* 1 when read, 0 when absent, MSK_FAIL when present but not this problem's. */
-static int read_vector(const char *path, const predict_problem *p, double *x, msk_error *err)
+/* 1 when read, 0 when absent, MSK_FAIL when present but not this problem's;
+   *phase (may be NULL) gets the phase it was saved in. */
+static int read_vector(const char *path, const predict_problem *p, double *x, int *phase, msk_error *err)
 {
     FILE *f = fopen(path, "rb");
     if (!f) return 0;
     char magic[8];
-    int head[3];
-    int ok = fread(magic, 1, 8, f) == 8 && !memcmp(magic, ITERATE_MAGIC, 8) && fread(head, sizeof head, 1, f) == 1;
+    int head[4] = {0, 0, 0, 1};
+    int ok = fread(magic, 1, 8, f) == 8, v1 = ok && !memcmp(magic, ITERATE_MAGIC_V1, 8);
+    ok = ok && (v1 || !memcmp(magic, ITERATE_MAGIC, 8)) && fread(head, sizeof(int), v1 ? 3 : 4, f) == (v1 ? 3u : 4u);
     if (ok && (head[0] != p->L.nx || head[1] != (int)p->cfg.task || head[2] != p->L.N)) {
         fclose(f);
         return msk_error_set(err, "%s: an iterate of another problem (%d variables, task %d, mesh %d; this one %d, %d, %d)",
@@ -54,8 +59,18 @@ static int read_vector(const char *path, const predict_problem *p, double *x, ms
     ok = ok && fread(x, sizeof(double), (size_t)p->L.nx, f) == (size_t)p->L.nx;
     fclose(f);
     if (!ok) return msk_error_set(err, "%s: not a complete iterate file", path);
+    if (phase) *phase = head[3] == 2 ? 2 : 1;
     return 1;
 }
+
+/* Phase 1 stops when the objective has stalled: over the last
+ * STALL_WINDOW + 1 iterations it spread by less than STALL_SPREAD of its
+ * size (at least 1) with the constraints within STALL_INF_PR. Chosen on the
+ * logs of four whole solves (README): the sprint's fires at iteration 380,
+ * the marathon's at 634, where each objective was within 2e-4 of its end. */
+#define STALL_WINDOW 30
+#define STALL_SPREAD 3e-4
+#define STALL_INF_PR 1e-2
 
 typedef struct progress {
     predict_problem *p;
@@ -64,7 +79,24 @@ typedef struct progress {
     int saved_at;
     msk_error save_err;
     int save_failed;
+    int phase;                        /* saved with the iterate             */
+    int iter0;                        /* iterations of earlier phases       */
+    int stall_check, stalled;
+    double recent[STALL_WINDOW + 1];  /* objectives, a ring                 */
+    int nrecent;
 } progress;
+
+static int objective_stalled(progress *g, double obj, double inf_pr)
+{
+    g->recent[g->nrecent++ % (STALL_WINDOW + 1)] = obj;
+    if (g->nrecent < STALL_WINDOW + 1 || !(inf_pr < STALL_INF_PR)) return 0;
+    double lo = g->recent[0], hi = lo;
+    for (int k = 1; k <= STALL_WINDOW; k++) {
+        lo = fmin(lo, g->recent[k]);
+        hi = fmax(hi, g->recent[k]);
+    }
+    return hi - lo < STALL_SPREAD * fmax(1.0, fabs(obj));
+}
 
 static int on_iteration(void *user, int iter, double obj, double inf_pr, double inf_du)
 {
@@ -75,13 +107,14 @@ static int on_iteration(void *user, int iter, double obj, double inf_pr, double 
     double tf = x[L->tf] * p->scale[L->tf];
     int e = L->state0 + (L->nnode - 1) * L->nstate + L->s_q + p->tx, s = L->state0 + L->s_q + p->tx;
     double D = x[e] * p->scale[e] - x[s] * p->scale[s];
-    fprintf(stderr, "iter %5d  objective %.8g  inf_pr %.2e  inf_du %.2e  speed %.3f m/s  tf %.4f s  %.1f s\n", iter, obj,
-            inf_pr, inf_du, D / tf, tf, now() - g->t0);
+    fprintf(stderr, "iter %5d  objective %.8g  inf_pr %.2e  inf_du %.2e  speed %.3f m/s  tf %.4f s  %.1f s\n",
+            g->iter0 + iter, obj, inf_pr, inf_du, D / tf, tf, now() - g->t0);
     if (iter - g->saved_at >= SAVE_EVERY && iter > 0) {
-        if (write_vector(g->iterate_path, p, x, &g->save_err)) g->save_failed = 1;
+        if (write_vector(g->iterate_path, p, x, g->phase, &g->save_err)) g->save_failed = 1;
         g->saved_at = iter;
     }
-    return !g->save_failed;
+    if (g->stall_check && objective_stalled(g, obj, inf_pr)) g->stalled = 1;
+    return !g->save_failed && !g->stalled;
 }
 
 static const char *status_name(int s)
@@ -104,15 +137,16 @@ static const char *status_name(int s)
 }
 
 static int write_summary(const char *path, const predict_run_args *a, const predict_summary *s, const nlp_result *r,
-                         double wall, msk_error *err)
+                         int phase1_iterations, double wall, msk_error *err)
 {
     FILE *f;
     msk_atomic_file *af = msk_atomic_open(path, &f, err);
     if (!af) return MSK_FAIL;
     fprintf(f, "{\n  \"task\": \"%s\",\n  \"mesh\": %d,\n  \"geometry\": \"%s\",\n  \"status\": \"%s\",\n"
-               "  \"iterations\": %d,\n",
+               "  \"iterations\": %d,\n  \"phase1_iterations\": %d,\n",
             a->cfg.task == PREDICT_SPRINT ? "sprint" : "marathon", a->cfg.mesh,
-            a->cfg.native_geometry ? "native" : "networks", status_name(r->status), r->iterations);
+            a->cfg.native_geometry ? "native" : "networks", status_name(r->status), r->iterations,
+            phase1_iterations);
     fprintf(f, "  \"wall_seconds\": %.3f,\n  \"ipopt_seconds\": %.3f,\n", wall, r->seconds);
     fprintf(f, "  \"speed\": %.6f,\n  \"final_time\": %.6f,\n  \"step_length\": %.6f,\n  \"step_frequency\": %.6f,\n",
             s->speed, s->tf, s->step_length, s->frequency);
@@ -150,6 +184,7 @@ static int make_dir(const char *path, msk_error *err)
  * solve (sqrt steps), and each factorisation then costs 1.7x as much
  * (measured, README); a stalled refinement below 1e-5 is accepted
  * instead, above it the system is treated as singular, as Ipopt does.
+ * Phase 1 (predict_solve) holds it at 1e-3 instead.
  * From a saved iterate or solution (only x is kept: Ipopt 3.11 gives
  * no multipliers during a solve) a fresh start's barrier parameter 0.1
  * and unit bound multipliers pushed a nearly converged marathon from
@@ -157,13 +192,63 @@ static int make_dir(const char *path, msk_error *err)
  * 1e-4 with multipliers mu / slack (nlp.h) starts it near where it
  * stopped (README).
  */
-nlp_options predict_solver_options(int max_iter, int warm)
+nlp_options predict_solver_options(int max_iter, int warm, int phase)
 {
     return (nlp_options){.tol = 1e-3, .constr_viol_tol = 1e-5, .max_iter = max_iter > 0 ? max_iter : 100000,
                          .print_level = 0, .bfgs = 1,
-                         .ipopt_options = "bound_push=1e-32,bound_frac=1e-32,slack_bound_push=1e-32,"
-                                          "slack_bound_frac=1e-32,mumps_pivtolmax=1e-6",
+                         .ipopt_options = phase == 1 ? "bound_push=1e-32,bound_frac=1e-32,slack_bound_push=1e-32,"
+                                                       "slack_bound_frac=1e-32,mumps_pivtol=1e-3,mumps_pivtolmax=1e-3"
+                                                     : "bound_push=1e-32,bound_frac=1e-32,slack_bound_push=1e-32,"
+                                                       "slack_bound_frac=1e-32,mumps_pivtolmax=1e-6",
                          .warm_mu = warm ? 1e-4 : 0.0};
+}
+
+/* Two phases (README). With MUMPS's pivot tolerance at 1e-6 Ipopt meets
+ * "wrong inertia" in a third of the sprint's iterations and refactorises
+ * up to six times per iteration; at 1e-3 it does not, and reaches the
+ * authors' optimum sooner, but its last digits never come (the sprint
+ * oscillated around objective -6.582 for 400 iterations). So phase 1 runs
+ * at 1e-3 until the objective stalls (progress.stall_check), saves its
+ * iterate as phase 2's, and phase 2 warm-starts from it at 1e-6 (21
+ * iterations to Solve_Succeeded from that oscillating sprint, where 1e-3
+ * took 236). r sums both phases; *phase1_iterations gets phase 1's. */
+static int predict_solve(predict_problem *p, progress *g, int max_iter, int warm, double *x, nlp_result *r,
+                         int *phase1_iterations, msk_error *err)
+{
+    nlp *np = &p->nlp;
+    *phase1_iterations = 0;
+    if (g->phase == 1) {
+        nlp_options o = predict_solver_options(max_iter, warm, 1);
+        o.iterate = on_iteration;
+        o.iterate_user = g;
+        g->stall_check = 1;
+        if (nlp_solve(np, &o, x, r, err)) return MSK_FAIL;
+        *phase1_iterations = r->iterations;
+        g->stall_check = 0;
+        if (!g->stalled) return MSK_OK;
+        g->stalled = 0;
+        fprintf(stderr, "optimizer predict: the objective stalled at iteration %d; on at pivot tolerance 1e-6\n",
+                r->iterations);
+        g->phase = 2;
+        if (write_vector(g->iterate_path, p, x, 2, err)) return MSK_FAIL;
+        memcpy(np->x0, x, sizeof(double) * np->nx);
+        warm = 1;
+        if (max_iter > 0 && (max_iter -= r->iterations) <= 0) {
+            r->status = -1;
+            return MSK_OK;
+        }
+    }
+    nlp_result r2 = {0};
+    nlp_options o = predict_solver_options(max_iter, warm, 2);
+    o.iterate = on_iteration;
+    o.iterate_user = g;
+    g->iter0 = *phase1_iterations;
+    g->saved_at = 0;
+    if (nlp_solve(np, &o, x, &r2, err)) return MSK_FAIL;
+    r2.iterations += *phase1_iterations;
+    r2.seconds += *phase1_iterations ? r->seconds : 0;
+    *r = r2;
+    return MSK_OK;
 }
 
 int predict_run(const predict_run_args *a, msk_error *err)
@@ -186,7 +271,7 @@ int predict_run(const predict_run_args *a, msk_error *err)
     predict_problem *p = predict_create(&cfg, err);
     if (!p) return MSK_FAIL;
     if (guess_bin[0]) {
-        int got = read_vector(guess_bin, p, p->nlp.x0, err);
+        int got = read_vector(guess_bin, p, p->nlp.x0, NULL, err);
         if (got <= 0) {
             if (got == 0) msk_error_set(err, "%s: cannot open the guess solution", guess_bin);
             predict_destroy(p);
@@ -198,21 +283,20 @@ int predict_run(const predict_run_args *a, msk_error *err)
     snprintf(solution_path, sizeof solution_path, "%s/solution.bin", a->out_dir);
     snprintf(summary_path, sizeof summary_path, "%s/summary.json", a->out_dir);
     nlp *np = &p->nlp;
-    int status = MSK_OK, warm = guess_bin[0] != 0;
+    int status = MSK_OK, warm = guess_bin[0] != 0, phase = a->one_phase ? 2 : 1, saved_phase = 1;
     if (a->resume) {
-        int got = read_vector(iterate_path, p, np->x0, err);
+        int got = read_vector(iterate_path, p, np->x0, &saved_phase, err);
+        if (got > 0 && saved_phase == 2) phase = 2;
         if (got < 0) status = MSK_FAIL;
-        else if (got) fprintf(stderr, "optimizer predict: resuming from %s\n", iterate_path);
+        else if (got) fprintf(stderr, "optimizer predict: resuming from %s in phase %d\n", iterate_path, phase);
         warm |= got > 0;
     }
     const predict_layout *L = &p->L;
     if (status == MSK_OK)
         fprintf(stderr, "optimizer predict: %s, mesh %d: %d variables, %d constraints, %d Jacobian entries, %d threads\n",
                 a->cfg.task == PREDICT_SPRINT ? "sprint" : "marathon", L->N, np->nx, np->ng, np->nnz, p->nthread);
-    progress g = {p, iterate_path, now(), 0, {{0}}, 0};
-    nlp_options o = predict_solver_options(a->max_iter, warm);
-    o.iterate = on_iteration;
-    o.iterate_user = &g;
+    progress g = {.p = p, .iterate_path = iterate_path, .t0 = now(), .phase = phase};
+    int phase1_iterations = 0;
     double *x = malloc(sizeof(double) * np->nx);
     nlp_result r = {0};
     if (!x) status = msk_error_set(err, "out of memory");
@@ -220,14 +304,14 @@ int predict_run(const predict_run_args *a, msk_error *err)
         memcpy(x, np->x0, sizeof(double) * np->nx);
         r.status = -100;
     } else if (status == MSK_OK)
-        status = nlp_solve(np, &o, x, &r, err);
+        status = predict_solve(p, &g, a->max_iter, warm, x, &r, &phase1_iterations, err);
     if (status == MSK_OK && g.save_failed) status = msk_error_set(err, "%s", g.save_err.message);
-    if (status == MSK_OK) status = write_vector(solution_path, p, x, err);
-    if (status == MSK_OK) status = write_vector(iterate_path, p, x, err);
+    if (status == MSK_OK) status = write_vector(solution_path, p, x, g.phase, err);
+    if (status == MSK_OK) status = write_vector(iterate_path, p, x, g.phase, err);
     predict_summary s;
     if (status == MSK_OK) {
         predict_summarise(p, x, &s);
-        status = write_summary(summary_path, a, &s, &r, now() - t0, err);
+        status = write_summary(summary_path, a, &s, &r, phase1_iterations, now() - t0, err);
     }
     if (status == MSK_OK) status = predict_write_outputs(p, x, a->out_dir, err);
     char forward[1024] = "";

@@ -1,8 +1,8 @@
 /* predict_run.h - `optimizer predict`: one predictive simulation solved and
  * written to a folder.
  *
- * OUT/ gets iterate.bin (the current iterate, every 10 iterations and at the
- * end; --resume starts from it), solution.bin, summary.json (task, status,
+ * OUT/ gets iterate.bin (the current iterate and the solve's phase, every 10
+ * iterations and at the end; --resume starts from it in that phase), solution.bin, summary.json (task, status,
  * iterations, wall time, speed, final time, step length and frequency, body
  * mass, height, BMI, metabolic energy per half cycle and kcal for a
  * marathon, objective terms), motion.mot (the full gait cycle: the half
@@ -27,15 +27,19 @@ typedef struct predict_run_args {
     /* no solve: the outputs of the starting point (--guess SOLUTION or the
        --resume iterate), e.g. the report of a saved solution */
     int evaluate_only;
+    /* no phase 1: MUMPS's pivot tolerance 1e-6 throughout (predict_run.c
+       predict_solve) */
+    int one_phase;
 } predict_run_args;
 
 int predict_run(const predict_run_args *a, msk_error *err);
 
 /* Ipopt's options of a predictive simulation: the authors' (spec 6.8) with
- * MUMPS's pivot tolerance held at 1e-6, max_iter (0: 100000) iterations,
+ * MUMPS's pivot tolerance held at 1e-6 (phase 2) or 1e-3 (phase 1: until
+ * the objective stalls, predict_run.c), max_iter (0: 100000) iterations,
  * and, when warm (a start from a saved iterate or solution), the warm start
  * of nlp_options.warm_mu. No iteration callback. */
-nlp_options predict_solver_options(int max_iter, int warm);
+nlp_options predict_solver_options(int max_iter, int warm, int phase);
 
 /* motion.mot, grf.mot, states.sto of solution x into out_dir. */
 int predict_write_outputs(predict_problem *p, const double *x, const char *out_dir, msk_error *err);

@@ -52,9 +52,36 @@ expect 0 "" "$optimizer" predict --model "$model" --weights "$weights" --mesh 10
     --max-iter 30 --out "$tmp/one"
 expect 0 "" pred --task sprint --max-iter 30 --out "$tmp/two"
 cmp -s "$tmp/one/solution.bin" "$tmp/two/solution.bin" || fail "1 and 2 threads: different solutions after 30 iterations"
-# resume from the saved iterate
+# resume from the saved iterate, in the phase it was saved in
 expect 0 "" pred --task sprint --max-iter 3 --resume --out "$tmp/sprint"
-grep -q "resuming from .*iterate.bin" "$tmp/err" || fail "--resume did not start from the iterate"
+grep -q "resuming from .*iterate.bin in phase 1" "$tmp/err" || fail "--resume did not start from the phase-1 iterate"
+expect 0 "" pred --task sprint --max-iter 3 --one-phase --out "$tmp/onephase"
+expect 0 "" pred --task sprint --max-iter 3 --resume --out "$tmp/onephase"
+grep -q "resuming from .*iterate.bin in phase 2" "$tmp/err" || fail "--resume of a --one-phase iterate not in phase 2"
+# the two phases: from scratch phase 1 (pivot tolerance 1e-3) stops where
+# the objective has first spread by less than 3e-4 over 31 iterations with
+# inf_pr < 1e-2 (iteration 306 on this mesh), phase 2 goes on from there
+# within the same --max-iter, and a resume stays in phase 2
+expect 0 "" pred --task sprint --max-iter 330 --out "$tmp/phases"
+cp "$tmp/err" "$tmp/phases.err"
+n=$(sed -n 's/.*objective stalled at iteration \([0-9]*\);.*/\1/p' "$tmp/phases.err")
+[[ -n $n ]] || fail "phases: phase 1 did not stop within 330 iterations"
+grep -q "\"phase1_iterations\": $n," "$tmp/phases/summary.json" || fail "phases: summary.json phase1_iterations is not $n"
+grep -q '"iterations": 330,' "$tmp/phases/summary.json" || fail "phases: the two phases did not share --max-iter 330"
+"$python3" - "$tmp/phases.err" "$n" <<'PY' || fail "phases: phase 1 did not stop at the first stalled window"
+import sys
+rows = [l.split() for l in open(sys.argv[1]) if l.startswith("iter ")]
+n = int(sys.argv[2])
+obj = {int(r[1]): float(r[3]) for r in rows[::-1]}   # phase 1's line where a number repeats
+inf = {int(r[1]): float(r[5]) for r in rows[::-1]}
+def stalled(k):
+    w = [obj[j] for j in range(k - 30, k + 1)]
+    return inf[k] < 1e-2 and max(w) - min(w) < 3e-4 * max(1, abs(obj[k]))
+assert stalled(n), "no stall at %d" % n
+assert not any(stalled(k) for k in range(30, n)), "an earlier window stalled"
+PY
+expect 0 "" pred --task sprint --max-iter 2 --resume --out "$tmp/phases"
+grep -q "resuming from .*iterate.bin in phase 2" "$tmp/err" || fail "phases: --resume after the switch not in phase 2"
 expect 1 "iterate of another problem" "$optimizer" predict --model "$model" --weights "$weights" --mesh 8 \
     --task sprint --max-iter 1 --resume --out "$tmp/sprint"
 # --evaluate: the outputs of a saved solution, no solve

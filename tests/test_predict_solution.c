@@ -39,7 +39,7 @@ static void check_resume(const nlp *np, const double *x, const nlp_result *r, co
     msk_error err;
     double *y = malloc(sizeof(double) * np->nx);
     memcpy(np->x0, x, sizeof(double) * np->nx);
-    nlp_options o = predict_solver_options(3000, 1);
+    nlp_options o = predict_solver_options(3000, 1, 2);
     nlp_result r2 = {0};
     CHECK(nlp_solve(np, &o, y, &r2, &err) == MSK_OK);
     predict_summary s2;
@@ -115,7 +115,7 @@ static predict_problem *solve_marathon(const char *model, int mesh, int shape_fr
     }
     const nlp *np = predict_nlp(p);
     *x = malloc(sizeof(double) * np->nx);
-    nlp_options o = predict_solver_options(3000, 0);
+    nlp_options o = predict_solver_options(3000, 0, 2);
     *r = (nlp_result){0};
     CHECK(nlp_solve(np, &o, *x, r, &err) == MSK_OK);
     CHECK(r->status == 0 || r->status == 1);

@@ -123,6 +123,7 @@ typedef struct solve_ctx {
     const nlp *p;
     const nlp_options *o;
     int iterations;
+    double mu;                   /* at the last iteration */
 } solve_ctx;
 
 static Bool cb_f(Index n, Number *x, Bool new_x, Number *obj, UserDataPtr u)
@@ -179,9 +180,10 @@ static Bool cb_h(Index n, Number *x, Bool new_x, Number obj_factor, Index m, Num
 static Bool cb_iter(Index alg_mod, Index iter, Number obj, Number inf_pr, Number inf_du, Number mu,
                     Number d_norm, Number reg, Number alpha_du, Number alpha_pr, Index ls, UserDataPtr u)
 {
-    (void)alg_mod, (void)mu, (void)d_norm, (void)reg, (void)alpha_du, (void)alpha_pr, (void)ls;
+    (void)alg_mod, (void)d_norm, (void)reg, (void)alpha_du, (void)alpha_pr, (void)ls;
     solve_ctx *c = u;
     c->iterations = iter;
+    c->mu = mu;
     if (c->o->iterate && !c->o->iterate(c->o->iterate_user, iter, obj, inf_pr, inf_du)) return FALSE;
     return TRUE;
 }
@@ -224,6 +226,19 @@ static void warm_options(IpoptProblem ip, double mu)
     AddIpoptNumOption(ip, "slack_bound_frac", 1e-9);
 }
 
+/* A continued solve: x0 and the given multipliers kept as they are (Ipopt
+   pushes them 1e-3 into their bounds by default), barrier parameter mu. */
+static void warm_dual_options(IpoptProblem ip, double mu)
+{
+    AddIpoptStrOption(ip, "warm_start_init_point", "yes");
+    AddIpoptNumOption(ip, "mu_init", mu);
+    AddIpoptNumOption(ip, "warm_start_bound_push", 1e-9);
+    AddIpoptNumOption(ip, "warm_start_bound_frac", 1e-9);
+    AddIpoptNumOption(ip, "warm_start_slack_bound_push", 1e-9);
+    AddIpoptNumOption(ip, "warm_start_slack_bound_frac", 1e-9);
+    AddIpoptNumOption(ip, "warm_start_mult_bound_push", 1e-12);
+}
+
 int nlp_solve(const nlp *p, const nlp_options *o, double *x, nlp_result *r, msk_error *err)
 {
     nlp_options def = {0};
@@ -245,6 +260,7 @@ int nlp_solve(const nlp *p, const nlp_options *o, double *x, nlp_result *r, msk_
     if (o->constr_viol_tol > 0) AddIpoptNumOption(ip, "constr_viol_tol", o->constr_viol_tol);
     add_option_list(ip, o->ipopt_options);
     if (o->warm_mu > 0) warm_options(ip, o->warm_mu);
+    if (o->duals && o->warm_duals) warm_dual_options(ip, o->duals->mu);
     add_option_list(ip, getenv("MSK_IPOPT_OPTIONS"));
     SetIntermediateCallback(ip, cb_iter);
     memcpy(x, p->x0, sizeof *x * (size_t)p->nx);
@@ -255,14 +271,16 @@ int nlp_solve(const nlp *p, const nlp_options *o, double *x, nlp_result *r, msk_
     }
     struct timespec t0, t1;
     clock_gettime(CLOCK_MONOTONIC, &t0);
-    solve_ctx ctx = {p, o, 0};
+    solve_ctx ctx = {p, o, 0, 0.0};
     double obj = 0;
     /* MUMPS orders the KKT matrix with Scotch, which Debian's build runs on
        threads: two identical solves got orderings round-off apart and parted
        after about ten iterations. One Scotch thread makes each solve the
        same bytes (the ordering is done once per solve: no time lost). */
     setenv("SCOTCH_PTHREAD_NUMBER", "1", 1);
-    int status = IpoptSolve(ip, x, g, &obj, NULL, NULL, NULL, (UserDataPtr)&ctx);
+    nlp_duals *d = o->duals;
+    int status = IpoptSolve(ip, x, g, &obj, d ? d->g : NULL, d ? d->x_lo : NULL, d ? d->x_hi : NULL, (UserDataPtr)&ctx);
+    if (d) d->mu = ctx.mu;
     clock_gettime(CLOCK_MONOTONIC, &t1);
     free(g);
     FreeIpoptProblem(ip);

@@ -56,6 +56,13 @@ typedef struct nlp {
  * (User_Requested_Stop). */
 typedef int (*nlp_iter_fn)(void *user, int iter, double obj, double inf_pr, double inf_du);
 
+/* Ipopt's multipliers (constraints g: ng; lower and upper variable bounds:
+ * nx each; caller's arrays) and its barrier parameter mu. */
+typedef struct nlp_duals {
+    double *g, *x_lo, *x_hi;
+    double mu;
+} nlp_duals;
+
 typedef struct nlp_options {
     double tol;                  /* Ipopt tol (default 1e-8 when 0)         */
     double constr_viol_tol;      /* 0: Ipopt's default                      */
@@ -72,6 +79,13 @@ typedef struct nlp_options {
        multipliers warm_mu / slack instead of a fresh start's mu 0.1 and
        unit multipliers (nlp.c warm_options) */
     double warm_mu;
+    /* non-NULL: gets the multipliers and the last barrier parameter at the
+       end of the solve (also when the iteration callback stopped it); with
+       warm_duals, they are also the start: Ipopt's warm start from x0 and
+       them at barrier parameter duals->mu (a solve continued, e.g. with
+       other linear-solver options) */
+    nlp_duals *duals;
+    int warm_duals;
 } nlp_options;
 
 typedef struct nlp_result {

@@ -209,46 +209,57 @@ nlp_options predict_solver_options(int max_iter, int warm, int phase)
  * authors' optimum sooner, but its last digits never come (the sprint
  * oscillated around objective -6.582 for 400 iterations). So phase 1 runs
  * at 1e-3 until the objective stalls (progress.stall_check), saves its
- * iterate as phase 2's, and phase 2 warm-starts from it at 1e-6 (21
- * iterations to Solve_Succeeded from that oscillating sprint, where 1e-3
- * took 236). r sums both phases; *phase1_iterations gets phase 1's. */
+ * iterate as phase 2's, and phase 2 continues from its x, multipliers and
+ * barrier parameter at 1e-6 (from that oscillating sprint 21 iterations
+ * to Solve_Succeeded, where 1e-3 took 236). r sums both phases;
+ * *phase1_iterations gets phase 1's. */
 static int predict_solve(predict_problem *p, progress *g, int max_iter, int warm, double *x, nlp_result *r,
                          int *phase1_iterations, msk_error *err)
 {
     nlp *np = &p->nlp;
     *phase1_iterations = 0;
-    if (g->phase == 1) {
+    nlp_duals d = {malloc(sizeof(double) * (size_t)(np->ng + 1)), malloc(sizeof(double) * (size_t)np->nx),
+                   malloc(sizeof(double) * (size_t)np->nx), 0.0};
+    int status = d.g && d.x_lo && d.x_hi ? MSK_OK : msk_error_set(err, "out of memory");
+    int continued = 0;
+    if (status == MSK_OK && g->phase == 1) {
         nlp_options o = predict_solver_options(max_iter, warm, 1);
         o.iterate = on_iteration;
         o.iterate_user = g;
+        o.duals = &d;
         g->stall_check = 1;
-        if (nlp_solve(np, &o, x, r, err)) return MSK_FAIL;
+        status = nlp_solve(np, &o, x, r, err);
         *phase1_iterations = r->iterations;
         g->stall_check = 0;
-        if (!g->stalled) return MSK_OK;
-        g->stalled = 0;
-        fprintf(stderr, "optimizer predict: the objective stalled at iteration %d; on at pivot tolerance 1e-6\n",
-                r->iterations);
-        g->phase = 2;
-        if (write_vector(g->iterate_path, p, x, 2, err)) return MSK_FAIL;
-        memcpy(np->x0, x, sizeof(double) * np->nx);
-        warm = 1;
-        if (max_iter > 0 && (max_iter -= r->iterations) <= 0) {
-            r->status = -1;
-            return MSK_OK;
+        if (status == MSK_OK && g->stalled) {
+            fprintf(stderr, "optimizer predict: the objective stalled at iteration %d; on at pivot tolerance 1e-6\n",
+                    r->iterations);
+            g->stalled = 0;
+            g->phase = 2;
+            status = write_vector(g->iterate_path, p, x, 2, err);
+            memcpy(np->x0, x, sizeof(double) * np->nx);
+            continued = 1;
+            if (max_iter > 0 && (max_iter -= r->iterations) <= 0) r->status = -1, continued = 0;
         }
     }
-    nlp_result r2 = {0};
-    nlp_options o = predict_solver_options(max_iter, warm, 2);
-    o.iterate = on_iteration;
-    o.iterate_user = g;
-    g->iter0 = *phase1_iterations;
-    g->saved_at = 0;
-    if (nlp_solve(np, &o, x, &r2, err)) return MSK_FAIL;
-    r2.iterations += *phase1_iterations;
-    r2.seconds += *phase1_iterations ? r->seconds : 0;
-    *r = r2;
-    return MSK_OK;
+    if (status == MSK_OK && (g->phase == 2 && (continued || !*phase1_iterations))) {
+        nlp_result r2 = {0};
+        nlp_options o = predict_solver_options(max_iter, warm && !continued, 2);
+        o.iterate = on_iteration;
+        o.iterate_user = g;
+        o.duals = &d;
+        o.warm_duals = continued;
+        g->iter0 = *phase1_iterations;
+        g->saved_at = 0;
+        status = nlp_solve(np, &o, x, &r2, err);
+        r2.iterations += *phase1_iterations;
+        r2.seconds += *phase1_iterations ? r->seconds : 0;
+        *r = r2;
+    }
+    free(d.g);
+    free(d.x_lo);
+    free(d.x_hi);
+    return status;
 }
 
 int predict_run(const predict_run_args *a, msk_error *err)

@@ -100,7 +100,8 @@ void table1_summary_status(const char *dir, char *status, size_t size)
 }
 
 /* Each progress line ("iter N ... T s") counts from 0 again when a run
- * starts: a run ends at its last line before the count falls. */
+ * starts: a run ends at its last line before the count or the clock falls
+ * (at the switch to phase 2 the count repeats and the clock goes on). */
 void table1_case_totals(const char *dir, double *iterations, double *seconds, int *runs)
 {
     char path[4200], line[1024];
@@ -117,11 +118,12 @@ void table1_case_totals(const char *dir, double *iterations, double *seconds, in
         if (sscanf(line, "iter %d", &it) != 1 || !end) continue;
         while (start > line && start[-1] != ' ') start--;
         if (sscanf(start, "%lf", &t) != 1) continue;
-        if (it <= it_last) { /* a new run */
+        int new_run = it_last >= 0 && (it < it_last || t < t_last);
+        if (new_run) {
             it_sum += it_last;
             t_sum += t_last;
         }
-        if (it <= it_last || it_last < 0) ++*runs;
+        if (new_run || it_last < 0) ++*runs;
         it_last = it;
         t_last = t;
     }

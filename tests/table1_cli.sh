@@ -53,13 +53,23 @@ grep -q "^sim3	" "$tmp/t/capacity_shape/peaks.tsv" && fail "capacity: an unfinis
 sed -i 's/"status": "[^"]*"/"status": "Solve_Succeeded"/' "$tmp/t/sim3/summary.json"
 awk -F'\t' 'BEGIN {OFS = "\t"} $1 == "pelvis" {$2 = "1.1234567"} {print}' "$tmp/t/sim3/scales.tsv" >"$tmp/s.tsv" &&
     mv "$tmp/s.tsv" "$tmp/t/sim3/scales.tsv"
-# a case resumed once: its iterations and wall time summed over both runs
-printf 'optimizer predict: sprint\niter     0  objective 1  inf_pr 1  inf_du 1  speed 1 m/s  tf 1 s  1.0 s\n%s\n%s\n%s\n' \
-    'iter     5  objective 1  inf_pr 1  inf_du 1  speed 1 m/s  tf 1 s  10.0 s' 'resuming from iterate.bin' \
-    'iter     3  objective 1  inf_pr 1  inf_du 1  speed 1 m/s  tf 1 s  8.0 s' >"$tmp/t/sim9/log.txt"
+# a case resumed once: its iterations and wall time summed over both runs;
+# the switch to phase 2 (the same iteration again, the clock going on) is
+# not a new run
+line() { printf 'iter %5d  objective 1  inf_pr 1  inf_du 1  speed 1 m/s  tf 1 s  %s s\n' "$1" "$2"; }
+{
+    echo 'optimizer predict: sprint'
+    line 0 1.0
+    line 5 6.0
+    echo 'optimizer predict: the objective stalled at iteration 5; on at pivot tolerance 1e-6'
+    line 5 7.0
+    line 7 10.0
+    echo 'resuming from iterate.bin in phase 2'
+    line 3 8.0
+} >"$tmp/t/sim9/log.txt"
 expect 0 "" "$optimizer" table1 --model "$model" --weights "$weights" --mesh 2 --evaluate --out "$tmp/t"
-awk -F'\t' '$1 == "sim9" && $5 == 8 && $6 == 0.005 {f = 1} END {exit !f}' "$tmp/t/table1.tsv" ||
-    fail "sim9 resumed once: $(awk -F'\t' '$1 == "sim9" {print $5, $6}' "$tmp/t/table1.tsv"), not 8 iterations, 0.005 h"
+awk -F'\t' '$1 == "sim9" && $5 == 10 && $6 == 0.005 {f = 1} END {exit !f}' "$tmp/t/table1.tsv" ||
+    fail "sim9 resumed once: $(awk -F'\t' '$1 == "sim9" {print $5, $6}' "$tmp/t/table1.tsv"), not 10 iterations, 0.005 h"
 grep -q "(2 runs)" "$tmp/t/table1.html" || fail "table1.html: no '(2 runs)' for a case resumed once"
 grep -q "<td>1.1235</td>" "$tmp/t/table1.html" || fail "table1.html: sim3's pelvis x factor 1.1235 not shown"
 grep -q "sim3 has not finished" "$tmp/t/table1.html" && fail "table1.html: a finished sim3 said unfinished"

@@ -7,7 +7,9 @@
 # minutes; not part of ctest. MSK_SHARED for the model; MSK_BENCH_CASES picks
 # the cases (default "sim1 sim2"); a case already solved in OUT is not re-run.
 # MSK_IPOPT_OPTIONS (name=value,...) reaches Ipopt over the built-in options,
-# e.g. mumps_pivtol=1e-3,mumps_pivtolmax=1e-3 (README); printed with the table.
+# e.g. mumps_pivtol=1e-3,mumps_pivtolmax=1e-3 (README); MSK_PREDICT_ARGS more
+# `optimizer predict` arguments (e.g. --one-phase, the single-phase baseline);
+# both printed with the table.
 set -euo pipefail
 build=${1:-build}
 out=${2:-reports/Hamner_modified/bench}
@@ -19,15 +21,16 @@ for name in $cases; do
     [ -s "$out/$name/summary.json" ] && continue
     mkdir -p "$out/$name"
     "$opt" predict --task "$task" --model "$shared/models/Hamner_modified.osim" --weights weights/Hamner_modified \
-        --threads 2 --out "$out/$name" 2>"$out/$name/log.txt" >/dev/null
+        --threads 2 ${MSK_PREDICT_ARGS:-} --out "$out/$name" 2>"$out/$name/log.txt" >/dev/null
 done
 get() { sed -n "s/.*\"$2\": \"\{0,1\}\([^\",]*\).*/\1/p" "$out/$1/summary.json" | head -1; }
-echo "ipopt options over the built-in ones: ${MSK_IPOPT_OPTIONS:-none}"
-printf 'case\tstatus\titerations\twall_min\tauthors_wall_min\tspeed_m_s\tauthors_speed\tkcal\tauthors_kcal\n'
+echo "ipopt options over the built-in ones: ${MSK_IPOPT_OPTIONS:-none}; predict arguments: ${MSK_PREDICT_ARGS:-none}"
+printf 'case\tstatus\titerations\tphase1_iterations\twall_min\tauthors_wall_min\tspeed_m_s\tauthors_speed\tkcal\tauthors_kcal\n'
 for name in $cases; do
     case $name in sim1) authors="152 8.129 3677" ;; sim2) authors="100 3.33 3267" ;; esac
     read -r a_wall a_speed a_kcal <<<"$authors"
-    printf '%s\t%s\t%s\t%.1f\t%s\t%s\t%s\t%s\t%s\n' "$name" "$(get $name status)" "$(get $name iterations)" \
+    printf '%s\t%s\t%s\t%s\t%.1f\t%s\t%s\t%s\t%s\t%s\n' "$name" "$(get $name status)" "$(get $name iterations)" \
+        "$(get $name phase1_iterations)" \
         "$(awk -v s="$(get $name wall_seconds)" 'BEGIN {print s / 60}')" "$a_wall" \
         "$(get $name speed)" "$a_speed" "$(get $name marathon_kcal)" "$a_kcal"
 done

@@ -192,14 +192,13 @@ static int make_dir(const char *path, msk_error *err)
  * 1e-4 with multipliers mu / slack (nlp.h) starts it near where it
  * stopped (README).
  */
+#define BOUND_PUSHES "bound_push=1e-32,bound_frac=1e-32,slack_bound_push=1e-32,slack_bound_frac=1e-32"
 nlp_options predict_solver_options(int max_iter, int warm, int phase)
 {
     return (nlp_options){.tol = 1e-3, .constr_viol_tol = 1e-5, .max_iter = max_iter > 0 ? max_iter : 100000,
                          .print_level = 0, .bfgs = 1,
-                         .ipopt_options = phase == 1 ? "bound_push=1e-32,bound_frac=1e-32,slack_bound_push=1e-32,"
-                                                       "slack_bound_frac=1e-32,mumps_pivtol=1e-3,mumps_pivtolmax=1e-3"
-                                                     : "bound_push=1e-32,bound_frac=1e-32,slack_bound_push=1e-32,"
-                                                       "slack_bound_frac=1e-32,mumps_pivtolmax=1e-6",
+                         .ipopt_options = phase == 1 ? BOUND_PUSHES ",mumps_pivtol=1e-3,mumps_pivtolmax=1e-3"
+                                                     : BOUND_PUSHES ",mumps_pivtolmax=1e-6",
                          .warm_mu = warm ? 1e-4 : 0.0};
 }
 
@@ -213,6 +212,15 @@ nlp_options predict_solver_options(int max_iter, int warm, int phase)
  * barrier parameter at 1e-6 (from that oscillating sprint 21 iterations
  * to Solve_Succeeded, where 1e-3 took 236). r sums both phases;
  * *phase1_iterations gets phase 1's. */
+static nlp_options phase_options(int max_iter, int warm, int phase, progress *g, nlp_duals *d)
+{
+    nlp_options o = predict_solver_options(max_iter, warm, phase);
+    o.iterate = on_iteration;
+    o.iterate_user = g;
+    o.duals = d;
+    return o;
+}
+
 static int predict_solve(predict_problem *p, progress *g, int max_iter, int warm, double *x, nlp_result *r,
                          int *phase1_iterations, msk_error *err)
 {
@@ -221,12 +229,9 @@ static int predict_solve(predict_problem *p, progress *g, int max_iter, int warm
     nlp_duals d = {malloc(sizeof(double) * (size_t)(np->ng + 1)), malloc(sizeof(double) * (size_t)np->nx),
                    malloc(sizeof(double) * (size_t)np->nx), 0.0};
     int status = d.g && d.x_lo && d.x_hi ? MSK_OK : msk_error_set(err, "out of memory");
-    int continued = 0;
+    int run_phase2 = g->phase == 2, continued = 0;
     if (status == MSK_OK && g->phase == 1) {
-        nlp_options o = predict_solver_options(max_iter, warm, 1);
-        o.iterate = on_iteration;
-        o.iterate_user = g;
-        o.duals = &d;
+        nlp_options o = phase_options(max_iter, warm, 1, g, &d);
         g->stall_check = 1;
         status = nlp_solve(np, &o, x, r, err);
         *phase1_iterations = r->iterations;
@@ -240,14 +245,12 @@ static int predict_solve(predict_problem *p, progress *g, int max_iter, int warm
             memcpy(np->x0, x, sizeof(double) * np->nx);
             continued = 1;
             if (max_iter > 0 && (max_iter -= r->iterations) <= 0) r->status = -1, continued = 0;
+            run_phase2 = continued;
         }
     }
-    if (status == MSK_OK && (g->phase == 2 && (continued || !*phase1_iterations))) {
+    if (status == MSK_OK && run_phase2) {
         nlp_result r2 = {0};
-        nlp_options o = predict_solver_options(max_iter, warm && !continued, 2);
-        o.iterate = on_iteration;
-        o.iterate_user = g;
-        o.duals = &d;
+        nlp_options o = phase_options(max_iter, warm && !continued, 2, g, &d);
         o.warm_duals = continued;
         g->iter0 = *phase1_iterations;
         g->saved_at = 0;

@@ -65,12 +65,19 @@ static int read_vector(const char *path, const predict_problem *p, double *x, in
 
 /* Phase 1 stops when the objective has stalled: over the last
  * STALL_WINDOW + 1 iterations it spread by less than STALL_SPREAD of its
- * size (at least 1) with the constraints within STALL_INF_PR. Chosen on the
- * logs of four whole solves (README): the sprint's fires at iteration 380,
- * the marathon's at 634, where each objective was within 2e-4 of its end. */
+ * size (at least 1), with the constraints within STALL_INF_PR, and its
+ * lowest value there is no lower than over the STALL_WINDOW + 1 before.
+ * The last condition tells the sprint's oscillation at pivot tolerance
+ * 1e-3 (no new best from iteration ~380 to 807) from the marathon's slow
+ * creep (a new best in every window, and Solve_Succeeded at 1e-3 after
+ * 995 iterations, where phase 2 from the creep's iteration 634 crept more
+ * slowly and at 1.5x the cost per iteration). Chosen on the logs of nine
+ * whole or partial solves (README): the sprint's fires at iteration 380,
+ * no marathon's fires. */
 #define STALL_WINDOW 30
 #define STALL_SPREAD 3e-4
 #define STALL_INF_PR 1e-2
+#define STALL_RING (2 * (STALL_WINDOW + 1))
 
 typedef struct progress {
     predict_problem *p;
@@ -82,20 +89,30 @@ typedef struct progress {
     int phase;                        /* saved with the iterate             */
     int iter0;                        /* iterations of earlier phases       */
     int stall_check, stalled;
-    double recent[STALL_WINDOW + 1];  /* objectives, a ring                 */
+    double recent[STALL_RING];        /* objectives, a ring                 */
     int nrecent;
 } progress;
 
+/* lowest and highest of the n objectives that ended `back` iterations ago */
+static void recent_range(const progress *g, int back, int n, double *lo, double *hi)
+{
+    *lo = INFINITY;
+    *hi = -INFINITY;
+    for (int k = 0; k < n; k++) {
+        double v = g->recent[(g->nrecent - 1 - back - k) % STALL_RING];
+        *lo = fmin(*lo, v);
+        *hi = fmax(*hi, v);
+    }
+}
+
 static int objective_stalled(progress *g, double obj, double inf_pr)
 {
-    g->recent[g->nrecent++ % (STALL_WINDOW + 1)] = obj;
-    if (g->nrecent < STALL_WINDOW + 1 || !(inf_pr < STALL_INF_PR)) return 0;
-    double lo = g->recent[0], hi = lo;
-    for (int k = 1; k <= STALL_WINDOW; k++) {
-        lo = fmin(lo, g->recent[k]);
-        hi = fmax(hi, g->recent[k]);
-    }
-    return hi - lo < STALL_SPREAD * fmax(1.0, fabs(obj));
+    g->recent[g->nrecent++ % STALL_RING] = obj;
+    if (g->nrecent < STALL_RING || !(inf_pr < STALL_INF_PR)) return 0;
+    double lo, hi, lo_before, hi_before;
+    recent_range(g, 0, STALL_WINDOW + 1, &lo, &hi);
+    recent_range(g, STALL_WINDOW + 1, STALL_WINDOW + 1, &lo_before, &hi_before);
+    return hi - lo < STALL_SPREAD * fmax(1.0, fabs(obj)) && lo >= lo_before;
 }
 
 static int on_iteration(void *user, int iter, double obj, double inf_pr, double inf_du)

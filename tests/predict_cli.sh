@@ -60,14 +60,15 @@ expect 0 "" pred --task sprint --max-iter 3 --resume --out "$tmp/onephase"
 grep -q "resuming from .*iterate.bin in phase 2" "$tmp/err" || fail "--resume of a --one-phase iterate not in phase 2"
 # the two phases: from scratch phase 1 (pivot tolerance 1e-3) stops where
 # the objective has first spread by less than 3e-4 over 31 iterations with
-# inf_pr < 1e-2 (iteration 306 on this mesh), phase 2 goes on from there
+# inf_pr < 1e-2 and no lower than over the 31 before (iteration 331 on this
+# mesh), phase 2 goes on from there
 # within the same --max-iter, and a resume stays in phase 2
-expect 0 "" pred --task sprint --max-iter 330 --out "$tmp/phases"
+expect 0 "" pred --task sprint --max-iter 360 --out "$tmp/phases"
 cp "$tmp/err" "$tmp/phases.err"
 n=$(sed -n 's/.*objective stalled at iteration \([0-9]*\);.*/\1/p' "$tmp/phases.err")
-[[ -n $n ]] || fail "phases: phase 1 did not stop within 330 iterations"
+[[ -n $n ]] || fail "phases: phase 1 did not stop within 360 iterations"
 grep -q "\"phase1_iterations\": $n," "$tmp/phases/summary.json" || fail "phases: summary.json phase1_iterations is not $n"
-grep -q '"iterations": 330,' "$tmp/phases/summary.json" || fail "phases: the two phases did not share --max-iter 330"
+grep -q '"iterations": 360,' "$tmp/phases/summary.json" || fail "phases: the two phases did not share --max-iter 360"
 "$python3" - "$tmp/phases.err" "$n" <<'PY' || fail "phases: phase 1 did not stop at the first stalled window"
 import sys
 rows = [l.split() for l in open(sys.argv[1]) if l.startswith("iter ")]
@@ -76,9 +77,10 @@ obj = {int(r[1]): float(r[3]) for r in rows[::-1]}   # phase 1's line where a nu
 inf = {int(r[1]): float(r[5]) for r in rows[::-1]}
 def stalled(k):
     w = [obj[j] for j in range(k - 30, k + 1)]
-    return inf[k] < 1e-2 and max(w) - min(w) < 3e-4 * max(1, abs(obj[k]))
+    before = [obj[j] for j in range(k - 61, k - 30)]
+    return inf[k] < 1e-2 and max(w) - min(w) < 3e-4 * max(1, abs(obj[k])) and min(w) >= min(before)
 assert stalled(n), "no stall at %d" % n
-assert not any(stalled(k) for k in range(30, n)), "an earlier window stalled"
+assert not any(stalled(k) for k in range(61, n)), "an earlier window stalled"
 PY
 expect 0 "" pred --task sprint --max-iter 2 --resume --out "$tmp/phases"
 grep -q "resuming from .*iterate.bin in phase 2" "$tmp/err" || fail "phases: --resume after the switch not in phase 2"

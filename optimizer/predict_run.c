@@ -238,8 +238,8 @@ static nlp_options phase_options(int max_iter, int warm, int phase, progress *g,
     return o;
 }
 
-static int predict_solve(predict_problem *p, progress *g, int max_iter, int warm, double *x, nlp_result *r,
-                         int *phase1_iterations, msk_error *err)
+static int predict_solve(predict_problem *p, progress *g, int max_iter, int warm, const char *kkt_report, double *x,
+                         nlp_result *r, int *phase1_iterations, msk_error *err)
 {
     nlp *np = &p->nlp;
     *phase1_iterations = 0;
@@ -276,6 +276,7 @@ static int predict_solve(predict_problem *p, progress *g, int max_iter, int warm
         r2.seconds += *phase1_iterations ? r->seconds : 0;
         *r = r2;
     }
+    if (status == MSK_OK && kkt_report) status = predict_kkt_report(p, x, &d, kkt_report, err);
     free(d.g);
     free(d.x_lo);
     free(d.x_hi);
@@ -335,7 +336,7 @@ int predict_run(const predict_run_args *a, msk_error *err)
         memcpy(x, np->x0, sizeof(double) * np->nx);
         r.status = -100;
     } else if (status == MSK_OK)
-        status = predict_solve(p, &g, a->max_iter, warm, x, &r, &phase1_iterations, err);
+        status = predict_solve(p, &g, a->max_iter, warm, a->kkt_report, x, &r, &phase1_iterations, err);
     if (status == MSK_OK && g.save_failed) status = msk_error_set(err, "%s", g.save_err.message);
     if (status == MSK_OK) status = write_vector(solution_path, p, x, g.phase, err);
     if (status == MSK_OK) status = write_vector(iterate_path, p, x, g.phase, err);

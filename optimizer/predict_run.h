@@ -30,6 +30,10 @@ typedef struct predict_run_args {
     /* no phase 1: MUMPS's pivot tolerance 1e-6 throughout (predict_run.c
        predict_solve) */
     int one_phase;
+    /* non-NULL: at the end of the solve, the gradient of the Lagrangian
+       per variable with Ipopt's multipliers into this TSV, and its largest
+       entry per variable group on stderr (predict_kkt.c) */
+    const char *kkt_report;
 } predict_run_args;
 
 int predict_run(const predict_run_args *a, msk_error *err);
@@ -40,6 +44,9 @@ int predict_run(const predict_run_args *a, msk_error *err);
  * and, when warm (a start from a saved iterate or solution), the warm start
  * of nlp_options.warm_mu. No iteration callback. */
 nlp_options predict_solver_options(int max_iter, int warm, int phase);
+
+/* The KKT report of predict_run_args.kkt_report: x and its multipliers d. */
+int predict_kkt_report(predict_problem *p, const double *x, const nlp_duals *d, const char *path, msk_error *err);
 
 /* motion.mot, grf.mot, states.sto of solution x into out_dir. */
 int predict_write_outputs(predict_problem *p, const double *x, const char *out_dir, msk_error *err);

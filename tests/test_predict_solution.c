@@ -10,13 +10,18 @@
  * 75.2 kg): the forward right-hand side at the collocation states gives
  * the NLP's own accelerations and tendon force rates (issue 16: sim3's
  * check drifted 411 deg within 6 ms while it integrated the generic body).
+ * The KKT report (--kkt-report) at that solution: the gradient of the
+ * Lagrangian with Ipopt's multipliers is small beside the objective's
+ * gradient (a flipped sign of J^T y makes it about twice that gradient).
  * Last a free-volume marathon on a 4-interval mesh: the volume factors tied,
  * in [1, 1.2], each muscle's equal to its mirror twin's, and the total
  * volume within 5 % of the generic one. */
+#define _POSIX_C_SOURCE 200809L
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "check.h"
 #include "nlp.h"
@@ -98,11 +103,74 @@ static double tie_spread(predict_problem *p, const double *x, int off, int nf, d
     return tie;
 }
 
+/* Multiplier arrays large enough for the mesh-2 free-shape marathon (sized
+ * from a problem made for that purpose). */
+static nlp_duals *alloc_duals(const char *model, nlp_duals *d)
+{
+    predict_config c = {PREDICT_MARATHON, 2, model, getenv("MSK_WEIGHTS") ? getenv("MSK_WEIGHTS") : MSK_WEIGHTS_DEFAULT,
+                        test_shared_dir(), NULL, NULL, NULL, 1, 1, 0.0, 0, 0};
+    msk_error err;
+    predict_problem *p = predict_create(&c, &err);
+    if (!p) return NULL;
+    const nlp *np = predict_nlp(p);
+    d->g = calloc((size_t)np->ng + 1, sizeof(double));
+    d->x_lo = calloc((size_t)np->nx, sizeof(double));
+    d->x_hi = calloc((size_t)np->nx, sizeof(double));
+    predict_destroy(p);
+    return d;
+}
+
+static void free_duals(nlp_duals *d)
+{
+    free(d->g);
+    free(d->x_lo);
+    free(d->x_hi);
+}
+
+/* The KKT report at a converged x: every free variable listed and named,
+ * the residual small beside the objective's gradient. */
+static void check_kkt(predict_problem *p, const double *x, const nlp_duals *d)
+{
+    char path[] = "/tmp/test_predict_kkt_XXXXXX";
+    int fd = mkstemp(path);
+    CHECK(fd >= 0);
+    if (fd < 0) return;
+    close(fd);
+    msk_error err;
+    CHECK(predict_kkt_report(p, x, d, path, &err) == MSK_OK);
+    FILE *f = fopen(path, "r");
+    char line[1024];
+    int rows = 0, unnamed = 0;
+    double worst = 0.0, grad = 0.0;
+    while (f && fgets(line, sizeof line, f)) {
+        char group[64], comp[64];
+        int j, node;
+        double v[9];
+        if (sscanf(line, "%d\t%63[^\t]\t%d\t%63[^\t]\t%lf\t%lf\t%lf\t%lf\t%lf\t%lf\t%lf\t%lf\t%lf", &j, group, &node, comp,
+                   &v[0], &v[1], &v[2], &v[3], &v[4], &v[5], &v[6], &v[7], &v[8]) != 13)
+            continue;
+        rows++;
+        unnamed += !group[0] || !comp[0];
+        grad = fmax(grad, fabs(v[4]));
+        worst = fmax(worst, fabs(v[8]));
+    }
+    if (f) fclose(f);
+    remove(path);
+    const nlp *np = predict_nlp(p);
+    int free_vars = 0;
+    for (int j = 0; j < np->nx; j++) free_vars += np->x_lo[j] != np->x_hi[j];
+    printf("KKT report at the solution: %d variables (%d free), largest |grad L| %.3e beside largest |grad f| "
+           "%.3e\n", rows, free_vars, worst, grad);
+    CHECK(rows == free_vars);
+    CHECK(unnamed == 0);
+    CHECK(grad > 0.0 && worst <= 1e-3 * grad);
+}
+
 /* A marathon on `mesh` intervals (free shape or free volumes) solved from
  * the guess with `optimizer predict`'s options; NULL if it could not be
  * set up. *x is the solution (malloc'd), r Ipopt's result. */
 static predict_problem *solve_marathon(const char *model, int mesh, int shape_free, int volume_free, double **x,
-                                       nlp_result *r)
+                                       nlp_result *r, nlp_duals *d)
 {
     predict_config c = {PREDICT_MARATHON, mesh, model, getenv("MSK_WEIGHTS") ? getenv("MSK_WEIGHTS") : MSK_WEIGHTS_DEFAULT,
                         test_shared_dir(), NULL, NULL, NULL, 1, shape_free, 0.0, volume_free, 0};
@@ -116,6 +184,7 @@ static predict_problem *solve_marathon(const char *model, int mesh, int shape_fr
     const nlp *np = predict_nlp(p);
     *x = malloc(sizeof(double) * np->nx);
     nlp_options o = predict_solver_options(3000, 0, 2);
+    o.duals = d;
     *r = (nlp_result){0};
     CHECK(nlp_solve(np, &o, *x, r, &err) == MSK_OK);
     CHECK(r->status == 0 || r->status == 1);
@@ -129,7 +198,7 @@ static void check_free_volumes(const char *model)
        on 4 it converges in ~320 */
     double *x;
     nlp_result r;
-    predict_problem *p = solve_marathon(model, 4, 0, 1, &x, &r);
+    predict_problem *p = solve_marathon(model, 4, 0, 1, &x, &r, NULL);
     if (!p) return;
     const predict_layout *L = predict_get_layout(p);
     double lo, hi, tie = tie_spread(p, x, L->c_v, L->nvol, &lo, &hi);
@@ -160,8 +229,11 @@ int main(void)
     test_shared_path(model, sizeof model, "models/Hamner_modified.osim");
     double *x;
     nlp_result r;
-    predict_problem *p = solve_marathon(model, 2, 1, 0, &x, &r);
+    nlp_duals d = {0};
+    predict_problem *p = solve_marathon(model, 2, 1, 0, &x, &r, alloc_duals(model, &d));
     if (!p) return check_report("test_predict_solution");
+    check_kkt(p, x, &d);
+    free_duals(&d);
     const nlp *np = predict_nlp(p);
     const predict_layout *L = predict_get_layout(p);
     CHECK(L->nfree == 12);

@@ -16,15 +16,18 @@ task=${4:-marathon}
 kill_at=${5:-139}
 shared=${MSK_SHARED:-../shared}
 opt=$build/optimizer/optimizer
+# exec: a solve started as `(run ...) &` is the optimizer itself, so that $!
+# is the process SIGKILL must hit (a plain function call in the background
+# is a subshell, and killing it left the solve running, orphaned)
 run() {
-    "$opt" predict --task "$task" --model "$shared/models/Hamner_modified.osim" --weights weights/Hamner_modified \
+    exec "$opt" predict --task "$task" --model "$shared/models/Hamner_modified.osim" --weights weights/Hamner_modified \
         --mesh "$mesh" --threads 1 "$@"
 }
 rm -rf "$out/uninterrupted" "$out/killed"
 mkdir -p "$out"
-run --out "$out/uninterrupted" >"$out/uninterrupted.txt" 2>"$out/uninterrupted.log" &
+(run --out "$out/uninterrupted" >"$out/uninterrupted.txt" 2>"$out/uninterrupted.log") &
 whole=$!
-run --out "$out/killed" >/dev/null 2>"$out/killed.log" &
+(run --out "$out/killed" >/dev/null 2>"$out/killed.log") &
 victim=$!
 until grep -q "^iter $(printf '%5d' "$kill_at") " "$out/killed.log" 2>/dev/null; do
     kill -0 "$victim" 2>/dev/null || { echo "bench_resume: the solve ended before iteration $kill_at" >&2; exit 1; }
@@ -33,7 +36,8 @@ done
 kill -9 "$victim"
 wait "$victim" 2>/dev/null || true
 echo "killed at: $(grep '^iter' "$out/killed.log" | tail -1)"
-run --resume --out "$out/killed" >"$out/resumed.txt" 2>>"$out/killed.log"
+! pgrep -f -- "--out $out/killed\$" >/dev/null || { echo "bench_resume: the killed solve is still running" >&2; exit 1; }
+(run --resume --out "$out/killed" >"$out/resumed.txt" 2>>"$out/killed.log")
 wait "$whole"
 grep -h "resuming from" "$out/killed.log" || true
 get() { sed -n "s/.*\"$2\": \"\{0,1\}\([^\",]*\).*/\1/p" "$out/$1/summary.json" | head -1; }

@@ -9,7 +9,8 @@
 # MSK_IPOPT_OPTIONS (name=value,...) reaches Ipopt over the built-in options,
 # e.g. mumps_pivtol=1e-3,mumps_pivtolmax=1e-3 (README); MSK_PREDICT_ARGS more
 # `optimizer predict` arguments (e.g. --one-phase, the single-phase baseline);
-# both printed with the table.
+# both printed with the table, and OPENBLAS_CORETYPE (run the script under
+# `env -u OPENBLAS_CORETYPE` for the CPU's own kernels).
 set -euo pipefail
 build=${1:-build}
 out=${2:-reports/Hamner_modified/bench}
@@ -25,6 +26,9 @@ for name in $cases; do
 done
 get() { sed -n "s/.*\"$2\": \"\{0,1\}\([^\",]*\).*/\1/p" "$out/$1/summary.json" | head -1; }
 echo "ipopt options over the built-in ones: ${MSK_IPOPT_OPTIONS:-none}; predict arguments: ${MSK_PREDICT_ARGS:-none}"
+# the machine's OPENBLAS_CORETYPE=Haswell holds OpenBLAS to AVX2 kernels on an
+# AVX-512 CPU: 8-10 % of a solve's time (README); say which was used
+echo "OPENBLAS_CORETYPE: ${OPENBLAS_CORETYPE:-unset, OpenBLAS picks the kernels of this CPU}"
 printf 'case\tstatus\titerations\tphase1_iterations\twall_min\tauthors_wall_min\tspeed_m_s\tauthors_speed\tkcal\tauthors_kcal\n'
 for name in $cases; do
     case $name in sim1) authors="152 8.129 3677" ;; sim2) authors="100 3.33 3267" ;; esac

@@ -1,80 +1,75 @@
 /* predict_kkt.c - where a solve's first-order optimality error sits: the
  * gradient of the Lagrangian, grad f + J^T y - z_lo + z_hi, per variable of
  * the predictive problem at x with Ipopt's multipliers (predict_run.h,
- * --kkt-report; `value` is physical (SI), x and its bounds the NLP's
- * scaled values, the derivatives w.r.t. x). Ipopt reports only the largest entry (scaled) per iteration;
- * naming the variables that carry it says which part of the problem keeps a
- * solve from meeting its tolerance. */
+ * --kkt-report; `value` is physical (SI), x and its bounds the NLP's scaled
+ * values, the derivatives w.r.t. x; `node` is the node of a state, the
+ * collocation node of a slack, the interval of a control). Ipopt reports
+ * only the largest entry (scaled) per iteration; naming the variables that
+ * carry it says which part of the problem keeps a solve from meeting its
+ * tolerance. */
 #include <math.h>
 #include <stdlib.h>
-#include <string.h>
 
 #include "msk/io.h"
 #include "predict_internal.h"
 #include "predict_run.h"
 
-/* Group, node (or interval) and component of NLP variable j. */
-static void variable_name(const predict_problem *p, int j, const char **group, int *where, const char **comp,
-                          int *index)
+/* The variable groups of the layout, and what their components are. */
+enum { G_TF, G_Q, G_QDOT, G_A, G_FT, G_ARM, G_QDDOT, G_DFT, G_RESERVE, G_FACTOR, G_VOLUME, G_ADOT, G_EARM, NGROUP };
+static const char *const group_names[NGROUP] = {"tf",  "q",       "qdot",   "a",      "fT",   "a_arm", "qddot",
+                                                "dfT", "reserve", "factor", "volume", "adot", "e_arm"};
+enum { NAME_NONE, NAME_COORD, NAME_MUSCLE, NAME_ARM };
+static const int group_naming[NGROUP] = {NAME_NONE,  NAME_COORD, NAME_COORD, NAME_MUSCLE, NAME_MUSCLE,
+                                         NAME_ARM,   NAME_COORD, NAME_MUSCLE, NAME_NONE,  NAME_NONE,
+                                         NAME_NONE,  NAME_MUSCLE, NAME_ARM};
+
+/* The group of offset `off` in a node's or slack's block, whose groups
+ * start at start[] (ascending, one past the last at the end). */
+static int group_at(int off, const int *groups, const int *start, int *index)
 {
-    const predict_layout *L = &p->L;
-    const msk_model *m = p->model;
-    *where = 0;
-    *index = 0;
-    *comp = "";
-    if (j == L->tf) {
-        *group = "tf";
-        return;
-    }
+    int k = 0;
+    while (off >= start[k + 1]) k++;
+    *index = off - start[k];
+    return groups[k];
+}
+
+/* Group, node (states), collocation node (slacks) or interval (controls),
+ * and index within the group of NLP variable j. */
+static int variable_group(const predict_layout *L, int j, int *where, int *index)
+{
+    *where = *index = 0;
+    if (j == L->tf) return G_TF;
     int off;
     if (j < L->slack0) {
         *where = (j - L->state0) / L->nstate;
         off = (j - L->state0) % L->nstate;
-        if (off < L->s_qd) *group = "q", *index = off - L->s_q;
-        else if (off < L->s_a) *group = "qdot", *index = off - L->s_qd;
-        else if (off < L->s_ft) *group = "a", *index = off - L->s_a;
-        else if (off < L->s_arm) *group = "fT", *index = off - L->s_ft;
-        else *group = "a_arm", *index = off - L->s_arm;
-    } else if (j < L->ctrl0) {
+        static const int groups[] = {G_Q, G_QDOT, G_A, G_FT, G_ARM};
+        const int start[] = {L->s_q, L->s_qd, L->s_a, L->s_ft, L->s_arm, L->nstate};
+        return group_at(off, groups, start, index);
+    }
+    if (j < L->ctrl0) {
         *where = 1 + (j - L->slack0) / L->nslack;
         off = (j - L->slack0) % L->nslack;
-        if (off < L->c_dft) *group = "qddot", *index = off - L->c_qdd;
-        else if (off < L->c_res) *group = "dfT", *index = off - L->c_dft;
-        else if (off < L->c_s) *group = "reserve", *index = off - L->c_res;
-        else if (off < L->c_v) *group = "factor", *index = off - L->c_s;
-        else *group = "volume", *index = off - L->c_v;
-    } else {
-        *where = (j - L->ctrl0) / L->nctrl;
-        off = (j - L->ctrl0) % L->nctrl;
-        if (off < L->u_earm) *group = "adot", *index = off - L->u_adot;
-        else *group = "e_arm", *index = off - L->u_earm;
+        static const int groups[] = {G_QDDOT, G_DFT, G_RESERVE, G_FACTOR, G_VOLUME};
+        const int start[] = {L->c_qdd, L->c_dft, L->c_res, L->c_s, L->c_v, L->nslack};
+        return group_at(off, groups, start, index);
     }
-    const char *g = *group;
-    if (!strcmp(g, "q") || !strcmp(g, "qdot") || !strcmp(g, "qddot"))
-        *comp = MSK_NAME(m, m->coords[*index].name);
-    else if (!strcmp(g, "a") || !strcmp(g, "fT") || !strcmp(g, "dfT") || !strcmp(g, "adot"))
-        *comp = MSK_NAME(m, m->muscles[*index].name);
-    else if (!strcmp(g, "a_arm") || !strcmp(g, "e_arm"))
-        *comp = MSK_NAME(m, m->coords[p->arm_coord[*index]].name);
+    *where = (j - L->ctrl0) / L->nctrl;
+    off = (j - L->ctrl0) % L->nctrl;
+    *index = off - (off < L->u_earm ? L->u_adot : L->u_earm);
+    return off < L->u_earm ? G_ADOT : G_EARM;
 }
 
-/* Largest |residual| per group, for the summary. */
-#define KKT_GROUPS 16
-typedef struct group_max {
-    const char *group;
-    double worst;
-    int at;
-} group_max;
-
-static void note_group(group_max *gm, int *ng, const char *group, double r, int j)
+/* The coordinate or muscle name of a group's component, or "#index". */
+static void component_name(const predict_problem *p, int group, int index, char *buf, size_t n)
 {
-    int k = 0;
-    while (k < *ng && strcmp(gm[k].group, group)) k++;
-    if (k == *ng) {
-        if (*ng == KKT_GROUPS) return;
-        gm[(*ng)++] = (group_max){group, -1.0, -1};
+    const msk_model *m = p->model;
+    switch (group_naming[group]) {
+    case NAME_COORD: snprintf(buf, n, "%s", MSK_NAME(m, m->coords[index].name)); break;
+    case NAME_MUSCLE: snprintf(buf, n, "%s", MSK_NAME(m, m->muscles[index].name)); break;
+    case NAME_ARM: snprintf(buf, n, "%s", MSK_NAME(m, m->coords[p->arm_coord[index]].name)); break;
+    default: snprintf(buf, n, "#%d", index);
     }
-    if (fabs(r) > gm[k].worst) gm[k].worst = fabs(r), gm[k].at = j;
 }
 
 int predict_kkt_report(predict_problem *p, const double *x, const nlp_duals *d, const char *path, msk_error *err)
@@ -92,31 +87,32 @@ int predict_kkt_report(predict_problem *p, const double *x, const nlp_duals *d, 
     FILE *f;
     msk_atomic_file *a = msk_atomic_open(path, &f, err);
     int status = a ? MSK_OK : MSK_FAIL;
-    group_max gm[KKT_GROUPS];
-    int ng = 0;
+    double worst[NGROUP];
+    int worst_at[NGROUP];
+    for (int k = 0; k < NGROUP; k++) worst[k] = -1.0, worst_at[k] = -1;
     if (a) {
         fprintf(f, "variable\tgroup\tnode\tcomponent\tvalue\tx\tlower\tupper\tgrad_f\tJT_y\tz_lower\tz_upper\tresidual\n");
         for (int j = 0; j < np->nx; j++) {
             if (np->x_lo[j] == np->x_hi[j]) continue; /* fixed: Ipopt drops it */
-            const char *group, *comp;
-            int where, index;
-            variable_name(p, j, &group, &where, &comp, &index);
+            int where, index, group = variable_group(&p->L, j, &where, &index);
             double r = grad[j] + jty[j] - d->x_lo[j] + d->x_hi[j];
-            note_group(gm, &ng, group, r, j);
+            if (fabs(r) > worst[group]) worst[group] = fabs(r), worst_at[group] = j;
             char name[64];
-            if (comp[0]) snprintf(name, sizeof name, "%s", comp);
-            else snprintf(name, sizeof name, "#%d", index);
-            fprintf(f, "%d\t%s\t%d\t%s\t%.10g\t%.10g\t%.10g\t%.10g\t%.10g\t%.10g\t%.10g\t%.10g\t%.10g\n", j, group, where,
-                    name, x[j] * p->scale[j], x[j], np->x_lo[j], np->x_hi[j], grad[j], jty[j], d->x_lo[j], d->x_hi[j], r);
+            component_name(p, group, index, name, sizeof name);
+            fprintf(f, "%d\t%s\t%d\t%s\t%.10g\t%.10g\t%.10g\t%.10g\t%.10g\t%.10g\t%.10g\t%.10g\t%.10g\n", j,
+                    group_names[group], where, name, x[j] * p->scale[j], x[j], np->x_lo[j], np->x_hi[j], grad[j],
+                    jty[j], d->x_lo[j], d->x_hi[j], r);
         }
         status = msk_atomic_commit(a, err);
     }
-    for (int k = 0; status == MSK_OK && k < ng; k++) {
-        const char *group, *comp;
+    for (int k = 0; status == MSK_OK && k < NGROUP; k++) {
+        if (worst_at[k] < 0) continue;
         int where, index;
-        variable_name(p, gm[k].at, &group, &where, &comp, &index);
-        fprintf(stderr, "optimizer predict: KKT residual, %-8s largest %.3e at node %d %s\n", gm[k].group, gm[k].worst,
-                where, comp);
+        char name[64];
+        variable_group(&p->L, worst_at[k], &where, &index);
+        component_name(p, k, index, name, sizeof name);
+        fprintf(stderr, "optimizer predict: KKT residual, %-8s largest %.3e at node %d %s\n", group_names[k], worst[k],
+                where, name);
     }
     free(grad), free(jty), free(jac);
     return status;

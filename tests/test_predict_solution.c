@@ -103,23 +103,6 @@ static double tie_spread(predict_problem *p, const double *x, int off, int nf, d
     return tie;
 }
 
-/* Multiplier arrays large enough for the mesh-2 free-shape marathon (sized
- * from a problem made for that purpose). */
-static nlp_duals *alloc_duals(const char *model, nlp_duals *d)
-{
-    predict_config c = {PREDICT_MARATHON, 2, model, getenv("MSK_WEIGHTS") ? getenv("MSK_WEIGHTS") : MSK_WEIGHTS_DEFAULT,
-                        test_shared_dir(), NULL, NULL, NULL, 1, 1, 0.0, 0, 0};
-    msk_error err;
-    predict_problem *p = predict_create(&c, &err);
-    if (!p) return NULL;
-    const nlp *np = predict_nlp(p);
-    d->g = calloc((size_t)np->ng + 1, sizeof(double));
-    d->x_lo = calloc((size_t)np->nx, sizeof(double));
-    d->x_hi = calloc((size_t)np->nx, sizeof(double));
-    predict_destroy(p);
-    return d;
-}
-
 static void free_duals(nlp_duals *d)
 {
     free(d->g);
@@ -168,7 +151,8 @@ static void check_kkt(predict_problem *p, const double *x, const nlp_duals *d)
 
 /* A marathon on `mesh` intervals (free shape or free volumes) solved from
  * the guess with `optimizer predict`'s options; NULL if it could not be
- * set up. *x is the solution (malloc'd), r Ipopt's result. */
+ * set up. *x is the solution (malloc'd), r Ipopt's result, and d (may be
+ * NULL) gets Ipopt's multipliers (its arrays malloc'd here). */
 static predict_problem *solve_marathon(const char *model, int mesh, int shape_free, int volume_free, double **x,
                                        nlp_result *r, nlp_duals *d)
 {
@@ -184,7 +168,11 @@ static predict_problem *solve_marathon(const char *model, int mesh, int shape_fr
     const nlp *np = predict_nlp(p);
     *x = malloc(sizeof(double) * np->nx);
     nlp_options o = predict_solver_options(3000, 0, 2);
-    o.duals = d;
+    if (d) {
+        *d = (nlp_duals){malloc(sizeof(double) * ((size_t)np->ng + 1)), malloc(sizeof(double) * (size_t)np->nx),
+                         malloc(sizeof(double) * (size_t)np->nx), 0.0};
+        o.duals = d;
+    }
     *r = (nlp_result){0};
     CHECK(nlp_solve(np, &o, *x, r, &err) == MSK_OK);
     CHECK(r->status == 0 || r->status == 1);
@@ -230,7 +218,7 @@ int main(void)
     double *x;
     nlp_result r;
     nlp_duals d = {0};
-    predict_problem *p = solve_marathon(model, 2, 1, 0, &x, &r, alloc_duals(model, &d));
+    predict_problem *p = solve_marathon(model, 2, 1, 0, &x, &r, &d);
     if (!p) return check_report("test_predict_solution");
     check_kkt(p, x, &d);
     free_duals(&d);

@@ -87,7 +87,12 @@ void table1_summary_status(const char *dir, char *status, size_t size)
     status[0] = 0;
     size_t n;
     char *text = msk_read_file(path, &n, NULL);
-    if (!text) return;
+    if (!text) {
+        /* no summary yet: a case that has begun has its log (and, once saved, its iterate) */
+        snprintf(path, sizeof path, "%s/log.txt", dir);
+        snprintf(status, size, "%s", access(path, F_OK) == 0 ? "unfinished" : "not run");
+        return;
+    }
     const char *k = strstr(text, "\"status\": \"");
     if (k) {
         k += 11;
@@ -211,6 +216,13 @@ static pid_t start_case(const table1_args *a, const table1_case *c, const char *
 /* ---- the table ---------------------------------------------------------------- */
 static double number(const char *dir, const char *key) { return table1_summary_number(dir, key); }
 
+/* A number not there yet (a case not run or unfinished) is a dash, not "nan". */
+static void md_number(FILE *md, const char *format, double v)
+{
+    if (isfinite(v)) fprintf(md, format, v);
+    else fputc('-', md);
+}
+
 static void write_tables(const table1_args *a, int published)
 {
     char path[4200];
@@ -244,12 +256,22 @@ static void write_tables(const table1_args *a, int published)
         snprintf(label, sizeof label, "%s%s", c->name, i >= NCASE ? " (published factors)" : "");
         fprintf(t, "%s\t%s\t%s\t%s\t%.0f\t%.3f\t%.4f\t%.5f\t%.4f\t%.2f\t%.4f\t%.2f\t%.0f\t%s\t%d\t%.2f\t%.3f\t%.5f\t%.3f\t%.2f"
                    "\t%.4f\t%.2f\t%.0f\n",
-                label, c->authors_case, task, status[0] ? status : "not run", it, wall, v, tf, L, mass, h, bmi, kcal,
+                label, c->authors_case, task, status, it, wall, v, tf, L, mass, h, bmi, kcal,
                 c->status, c->iterations, c->wall_h, c->v, c->tf, c->L, c->mass, c->h, c->bmi, c->kcal);
-        fprintf(md, "| %s | %s | %s | %.0f | %.2f | %.3f (%.3f) | %.4f (%.4f) | %.3f (%.3f) | %.2f (%.2f) | %.4f (%.4f) | "
-                    "%.2f (%.2f) | %.0f (%.0f) |\n",
-                label, task, status[0] ? status : "not run", it, wall, v, c->v, tf, c->tf, L, c->L, mass, c->mass, h,
-                c->h, bmi, c->bmi, kcal, c->kcal);
+        fprintf(md, "| %s | %s | %s", label, task, status);
+        const double ours[9] = {it, wall, v, tf, L, mass, h, bmi, kcal};
+        const double theirs[9] = {NAN, NAN, c->v, c->tf, c->L, c->mass, c->h, c->bmi, c->kcal};
+        static const char *const f[9] = {"%.0f", "%.2f", "%.3f", "%.4f", "%.3f", "%.2f", "%.4f", "%.2f", "%.0f"};
+        for (int k = 0; k < 9; k++) {
+            fputs(" | ", md);
+            md_number(md, f[k], ours[k]);
+            if (isfinite(theirs[k])) {
+                fputs(" (", md);
+                md_number(md, f[k], theirs[k]);
+                fputs(")", md);
+            }
+        }
+        fputs(" |\n", md);
     }
     fclose(t);
     fclose(md);

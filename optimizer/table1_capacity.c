@@ -187,7 +187,9 @@ static int compute(const capacity_set *s, const table1_args *a, const char *out,
 {
     char params[4300], path[4400], tmp[4400];
     snprintf(params, sizeof params, "%s/reference/muscle_parameters.tsv", a->shared_dir);
-    snprintf(tmp, sizeof tmp, "%s.summary.tmp", out);   /* OUT/<dir> exists only once capacity_command made it */
+    /* OUT/<dir> exists only once capacity_command made it; the pid keeps two
+     * table1 processes on one folder (a run and a report) off each other's file */
+    snprintf(tmp, sizeof tmp, "%s.summary.tmp.%ld", out, (long)getpid());
     FILE *summary = fopen(tmp, "w");
     if (!summary) return msk_error_set(err, "%s: cannot write", tmp);
     capacity_command_args c = {a->model_path, a->weights_dir, out, NULL, NULL, params, a->shared_dir, 20, 0, 0, 1,

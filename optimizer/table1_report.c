@@ -124,7 +124,7 @@ static void cases_table(const report *r, int published)
         const double authors[9] = {c->iterations, c->wall_h, c->v, c->tf, c->L, c->mass, c->h, c->bmi, c->kcal};
         fprintf(o, "<tr><td>%s%s</td><td>%s</td><td>%s</td><td>%s<br><small>%s</small></td>", c->name,
                 i >= r->ncase ? " (published factors)" : "", c->authors_case,
-                c->task == PREDICT_SPRINT ? "sprint" : "marathon", status[0] ? status : "not run", c->status);
+                c->task == PREDICT_SPRINT ? "sprint" : "marathon", status, c->status);
         for (int k = 0; k < 9; k++) {
             char a[32];
             snprintf(a, sizeof a, f[k], authors[k]);

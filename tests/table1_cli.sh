@@ -67,7 +67,14 @@ line() { printf 'iter %5d  objective 1  inf_pr 1  inf_du 1  speed 1 m/s  tf 1 s 
     echo 'resuming from iterate.bin in phase 2'
     line 3 8.0
 } >"$tmp/t/sim9/log.txt"
+# a case begun but not finished (its log, no summary) and one never begun
+rm "$tmp/t/sim10/summary.json"
+rm -r "$tmp/t/sim4_native"
 expect 0 "" "$optimizer" table1 --model "$model" --weights "$weights" --mesh 2 --evaluate --out "$tmp/t"
+grep -q '^| sim10 | sprint | unfinished | ' "$tmp/t/table1.md" || fail "table1.md: sim10 (a log, no summary) not 'unfinished'"
+grep -q '^| sim4_native | marathon | not run | - | - | - (3.330) ' "$tmp/t/table1.md" ||
+    fail "table1.md: sim4_native (no folder) not 'not run' with dashes"
+grep -qi 'nan' "$tmp/t/table1.md" && fail "table1.md: 'nan' in a cell"
 awk -F'\t' '$1 == "sim9" && $5 == 10 && $6 == 0.005 {f = 1} END {exit !f}' "$tmp/t/table1.tsv" ||
     fail "sim9 resumed once: $(awk -F'\t' '$1 == "sim9" {print $5, $6}' "$tmp/t/table1.tsv"), not 10 iterations, 0.005 h"
 grep -q "(2 runs)" "$tmp/t/table1.html" || fail "table1.html: no '(2 runs)' for a case resumed once"

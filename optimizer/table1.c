@@ -223,16 +223,42 @@ static void md_number(FILE *md, const char *format, double v)
     else fputc('-', md);
 }
 
+/* The paper's findings as changes from the generic case (table1_findings). */
+static void md_findings(const table1_args *a, FILE *md)
+{
+    table1_finding f[TABLE1_NFINDING];
+    table1_findings(a, f);
+    fprintf(md, "\n| case | against | what | ours | change | authors | change |\n|---|---|---|---|---|---|---|\n");
+    for (int k = 0; k < TABLE1_NFINDING; k++) {
+        const char *format = !strcmp(f[k].quantity, "speed") ? "%.3f" : "%.0f";
+        fprintf(md, "| %s | %s | %s | ", f[k].name, f[k].base, f[k].what);
+        md_number(md, format, f[k].ours);
+        fputs(" / ", md);
+        md_number(md, format, f[k].ours_base);
+        fputs(" | ", md);
+        md_number(md, "%+.1f %%", 100 * (f[k].ours / f[k].ours_base - 1));
+        fprintf(md, " | ");
+        md_number(md, format, f[k].authors);
+        fputs(" / ", md);
+        md_number(md, format, f[k].authors_base);
+        fputs(" | ", md);
+        md_number(md, "%+.1f %%", 100 * (f[k].authors / f[k].authors_base - 1));
+        fputs(" |\n", md);
+    }
+}
+
 static void write_tables(const table1_args *a, int published)
 {
     char path[4200];
+    msk_error err;
+    FILE *t = NULL, *md = NULL;
     snprintf(path, sizeof path, "%s/table1.tsv", a->out_dir);
-    FILE *t = fopen(path, "w");
+    msk_atomic_file *at = msk_atomic_open(path, &t, &err);
     snprintf(path, sizeof path, "%s/table1.md", a->out_dir);
-    FILE *md = fopen(path, "w");
-    if (!t || !md) {
-        if (t) fclose(t);
-        if (md) fclose(md);
+    msk_atomic_file *amd = at ? msk_atomic_open(path, &md, &err) : NULL;
+    if (!amd) {
+        if (at) msk_atomic_abort(at);
+        fprintf(stderr, "optimizer table1: warning: %s\n", err.message);
         return;
     }
     fprintf(t, "case\tauthors_case\ttask\tstatus\titerations\twall_h\tspeed\ttf\tstep\tmass\theight\tbmi\tkcal\t"
@@ -273,9 +299,9 @@ static void write_tables(const table1_args *a, int published)
         }
         fputs(" |\n", md);
     }
-    fclose(t);
-    fclose(md);
-    msk_error err;
+    md_findings(a, md);
+    if (msk_atomic_commit(at, &err)) fprintf(stderr, "optimizer table1: warning: %s\n", err.message);
+    if (msk_atomic_commit(amd, &err)) fprintf(stderr, "optimizer table1: warning: %s\n", err.message);
     if (table1_write_html(a, published, &err))
         fprintf(stderr, "optimizer table1: warning: table1.html: %s\n", err.message);
 }

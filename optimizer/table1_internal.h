@@ -55,6 +55,20 @@ void table1_finished_file(const table1_args *a, const char *name, const char *fi
  * case 18 = sim7 (marathon 0), case 17 = sim8 (marathon 1). */
 double table1_authors_volume(int marathon, const char *muscle);
 
+/* The paper's findings (its Results: +17 % sprint speed for sim3, -36 %
+ * marathon energy for sim4, +9.2 % for sim7, -1.5 % for sim8, ...): each
+ * case's speed or marathon kcal relative to the generic case of its task
+ * (sim1 or sim2), ours from the summaries (NaN unless both cases finished)
+ * beside the authors' from spec 8. */
+typedef struct table1_finding {
+    const char *name, *base; /* the case and the generic case it is set against */
+    const char *quantity;    /* "speed" (m/s) or "marathon_kcal"                 */
+    const char *what;        /* what the paper says it shows                     */
+    double ours, ours_base, authors, authors_base;
+} table1_finding;
+#define TABLE1_NFINDING 8
+void table1_findings(const table1_args *a, table1_finding f[TABLE1_NFINDING]);
+
 /* table1.html's capacity section (table1_capacity.c): joint torque
  * capacity with the paper's protocol (spec 9) of the optimised bodies
  * (sim3, sim4 and the authors' cases 12, 14; sim7, sim8 and cases 18, 17)

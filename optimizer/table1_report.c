@@ -93,6 +93,70 @@ static void fmt(char *buf, size_t size, const char *f, double v)
     else snprintf(buf, size, "-");
 }
 
+/* ---- the paper's findings ------------------------------------------------------ */
+static double finished_number(const table1_args *a, const char *name, const char *key)
+{
+    char dir[4200], status[64];
+    table1_case_dir(a, name, 0, dir, sizeof dir);
+    table1_summary_status(dir, status, sizeof status);
+    return table1_finished(status) ? table1_summary_number(dir, key) : NAN;
+}
+
+static double authors_value(const table1_case *c, const char *quantity)
+{
+    return !strcmp(quantity, "speed") ? c->v : c->kcal;
+}
+
+void table1_findings(const table1_args *a, table1_finding f[TABLE1_NFINDING])
+{
+    static const table1_finding rows[TABLE1_NFINDING] = {
+        {"sim3", "sim1", "speed", "sprint-optimised body segments, sprinting (paper: +17 %)", 0, 0, 0, 0},
+        {"sim4", "sim2", "marathon_kcal", "marathon-optimised body segments, marathon (paper: -36 %)", 0, 0, 0, 0},
+        {"sim5", "sim2", "marathon_kcal", "the sprint-optimised body in the marathon", 0, 0, 0, 0},
+        {"sim6", "sim1", "speed", "the marathon-optimised body sprinting", 0, 0, 0, 0},
+        {"sim7", "sim1", "speed", "sprint-optimised muscle volumes, sprinting (paper: +9.2 %)", 0, 0, 0, 0},
+        {"sim8", "sim2", "marathon_kcal", "marathon-optimised muscle volumes, marathon (paper: -1.5 %)", 0, 0, 0, 0},
+        {"sim9", "sim2", "marathon_kcal", "sprint-optimised volumes in the marathon (paper: 0.3 %)", 0, 0, 0, 0},
+        {"sim10", "sim1", "speed", "marathon-optimised volumes sprinting (paper: +2.3 %)", 0, 0, 0, 0}};
+    int n;
+    const table1_case *cases = table1_cases(&n);
+    for (int k = 0; k < TABLE1_NFINDING; k++) {
+        f[k] = rows[k];
+        f[k].ours = finished_number(a, f[k].name, f[k].quantity);
+        f[k].ours_base = finished_number(a, f[k].base, f[k].quantity);
+        for (int i = 0; i < n; i++) {
+            if (!strcmp(cases[i].name, f[k].name)) f[k].authors = authors_value(&cases[i], f[k].quantity);
+            if (!strcmp(cases[i].name, f[k].base)) f[k].authors_base = authors_value(&cases[i], f[k].quantity);
+        }
+    }
+}
+
+static void findings_section(const report *r)
+{
+    FILE *o = r->o;
+    table1_finding f[TABLE1_NFINDING];
+    table1_findings(r->a, f);
+    fprintf(o, "<h2>The paper's findings</h2>\n<p>Each case against the generic body on its task (sim1 "
+               "sprinting, sim2 marathon): speed in m/s or marathon energy in kcal, ours (both cases "
+               "finished) beside the authors' (spec 8). The authors' sim5 and sim6 loaded other factor "
+               "sets than their sim3 and sim4 found (spec 7).</p>\n<table>\n<tr><th>case</th><th>against</th>"
+               "<th>what</th><th>ours</th><th>change</th><th>authors</th><th>change</th></tr>\n");
+    for (int k = 0; k < TABLE1_NFINDING; k++) {
+        const char *format = !strcmp(f[k].quantity, "speed") ? "%.3f" : "%.0f";
+        char ours[2][32], theirs[2][32], change[2][32];
+        fmt(ours[0], sizeof ours[0], format, f[k].ours);
+        fmt(ours[1], sizeof ours[1], format, f[k].ours_base);
+        fmt(theirs[0], sizeof theirs[0], format, f[k].authors);
+        fmt(theirs[1], sizeof theirs[1], format, f[k].authors_base);
+        fmt(change[0], sizeof change[0], "%+.1f %%", 100 * (f[k].ours / f[k].ours_base - 1));
+        fmt(change[1], sizeof change[1], "%+.1f %%", 100 * (f[k].authors / f[k].authors_base - 1));
+        fprintf(o, "<tr><td>%s</td><td>%s</td><td style=\"text-align:left\">%s</td><td>%s / %s</td><td>%s</td>"
+                   "<td>%s / %s</td><td>%s</td></tr>\n",
+                f[k].name, f[k].base, f[k].what, ours[0], ours[1], change[0], theirs[0], theirs[1], change[1]);
+    }
+    fprintf(o, "</table>\n");
+}
+
 static void cases_table(const report *r, int published)
 {
     FILE *o = r->o;
@@ -457,6 +521,7 @@ int table1_write_html(const table1_args *a, int published, msk_error *err)
                "mesh %d. Each case's own report: <code>CASE/report.html</code>.</p>\n",
             a->model_path, a->weights_dir, a->mesh);
     cases_table(&r, published);
+    findings_section(&r);
     int st = bodies_section(&r, err);
     if (st == MSK_OK) st = volumes_section(&r, err);
     if (st == MSK_OK) st = gaits_section(&r, err);

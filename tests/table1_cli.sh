@@ -16,7 +16,8 @@ tmp=$(mktemp -d "${TMPDIR:-/tmp}/table1_cli.XXXXXX")
 trap 'rm -rf "$tmp"' EXIT
 expect 0 "" "$optimizer" table1 --model "$model" --weights "$weights" --mesh 2 --max-iter 1 --jobs 2 \
     --also-published-factors --out "$tmp/t"
-[[ $(grep -c '^| sim' "$tmp/t/table1.md") == 14 ]] || fail "table1.md: $(grep -c '^| sim' "$tmp/t/table1.md") case rows"
+rows() { grep -cE '^\| sim[^|]* \| (sprint|marathon) \|' "$tmp/t/table1.md"; }
+[[ $(rows) == 14 ]] || fail "table1.md: $(rows) case rows"
 [[ $(wc -l <"$tmp/t/table1.tsv") == 15 ]] || fail "table1.tsv: $(wc -l <"$tmp/t/table1.tsv") lines"
 for c in sim1 sim3 sim5 sim9 sim10 sim5_published sim3_native sim4_native; do
     [[ -s $tmp/t/$c/summary.json ]] || fail "no $c/summary.json"
@@ -50,7 +51,7 @@ awk -v f="$(peak capacity_shape authors_case14 hip_flexion_l flexion)" -v e="$(p
     'BEGIN {exit !(f > 0.76 && f < 0.84 && e > 0.68 && e < 0.76)}' ||
     fail "case 14 hip flexion/extension capacity $(peak capacity_shape authors_case14 hip_flexion_l flexion)/$(peak capacity_shape authors_case14 hip_flexion_l extension), not ~0.80/0.72"
 grep -q "^sim3	" "$tmp/t/capacity_shape/peaks.tsv" && fail "capacity: an unfinished sim3 evaluated"
-sed -i 's/"status": "[^"]*"/"status": "Solve_Succeeded"/' "$tmp/t/sim3/summary.json"
+sed -i 's/"status": "[^"]*"/"status": "Solve_Succeeded"/' "$tmp/t/sim3/summary.json" "$tmp/t/sim1/summary.json"
 awk -F'\t' 'BEGIN {OFS = "\t"} $1 == "pelvis" {$2 = "1.1234567"} {print}' "$tmp/t/sim3/scales.tsv" >"$tmp/s.tsv" &&
     mv "$tmp/s.tsv" "$tmp/t/sim3/scales.tsv"
 # a case resumed once: its iterations and wall time summed over both runs;
@@ -71,6 +72,17 @@ line() { printf 'iter %5d  objective 1  inf_pr 1  inf_du 1  speed 1 m/s  tf 1 s 
 rm "$tmp/t/sim10/summary.json"
 rm -r "$tmp/t/sim4_native"
 expect 0 "" "$optimizer" table1 --model "$model" --weights "$weights" --mesh 2 --evaluate --out "$tmp/t"
+# the paper's findings: sim3's speed against sim1's (both finished now),
+# sim4's energy against sim2's only once both finish; the authors' -1.5 %
+# for sim8 from spec 8's 3219 and 3267 kcal
+col() { awk -F'\t' -v c="$1" -v k="$2" '$1 == c {print $k}' "$tmp/t/table1.tsv"; }
+change=$(awk -v a="$(col sim3 7)" -v b="$(col sim1 7)" 'BEGIN {printf "%+.1f %%", 100 * (a / b - 1)}')
+row=$(grep '^| sim3 | sim1 | ' "$tmp/t/table1.md")
+[[ $(awk -F' [|] ' '{print $5}' <<<"$row") == "$change" ]] || fail "findings: sim3 against sim1 '$row', not $change"
+grep -q '^| sim4 | sim2 | .* | - / - | - | 2074 / 3267 | -36.5 % |$' "$tmp/t/table1.md" ||
+    fail "findings: sim4 (unfinished) against sim2: $(grep '^| sim4 | sim2' "$tmp/t/table1.md")"
+grep -q '^| sim8 | sim2 | .* | -1.5 % |$' "$tmp/t/table1.md" || fail "findings: the authors' sim8 not -1.5 %"
+grep -q "<td>$change</td>" "$tmp/t/table1.html" || fail "table1.html: findings without sim3's $change"
 grep -q '^| sim10 | sprint | unfinished | ' "$tmp/t/table1.md" || fail "table1.md: sim10 (a log, no summary) not 'unfinished'"
 grep -q '^| sim4_native | marathon | not run | - | - | - (3.330) ' "$tmp/t/table1.md" ||
     fail "table1.md: sim4_native (no folder) not 'not run' with dashes"

@@ -19,74 +19,22 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "muscle_set_internal.h"
 #include "msk/muscle.h"
-#include "msk/muscles.h"
 #include "msk/native_geometry.h"
-#include "msk/passive.h"
-#include "test_util.h"
+#include "muscle_set_fixture.h"
 
-typedef struct fixture {
-    msk_model *m;
-    double *sigma, *slow;
-    msk_passive_limit *limits;
-    msk_muscle_set *set;
-    msk_muscle_set_data *d;
-    msk_muscle_set_layout L;
-    msk_native_geometry *g;
-} fixture;
-
-static msk_muscle_set_config config_of(const fixture *f, msk_geometry_source source)
-{
-    msk_muscle_set_config c = {f->m, NULL, NULL, f->sigma, f->slow, f->limits, MSK_GAIT_SPRINT, source};
-    return c;
-}
-
-static void setup(fixture *f)
+static void setup(msf_fixture *f, msk_native_geometry **g)
 {
     msk_error err;
-    char path[4096];
-    f->m = test_read_generic();
-    f->sigma = calloc((size_t)f->m->nmuscle, sizeof(double));
-    f->slow = calloc((size_t)f->m->nmuscle, sizeof(double));
-    f->limits = calloc((size_t)f->m->ncoord, sizeof *f->limits);
-    test_shared_path(path, sizeof path, "reference/muscle_parameters.tsv");
-    int ok = msk_muscle_read_parameters(path, f->m, f->sigma, f->slow, NULL, &err) == MSK_OK;
-    test_shared_path(path, sizeof path, "reference/joint_limit_torques.tsv");
-    ok = ok && msk_passive_read_limits(path, f->m, f->limits, &err) == MSK_OK;
-    msk_muscle_set_config c = config_of(f, MSK_GEOMETRY_NATIVE);
-    ok = ok && (f->set = msk_muscle_set_create(&c, &err)) != NULL;
-    ok = ok && (f->g = msk_native_geometry_create(f->m, &err)) != NULL;
-    if (!ok) {
-        fprintf(stderr, "FAIL: %s\n", err.message);
-        exit(1);
-    }
-    f->d = msk_muscle_set_data_create(f->set);
-    TEST_CHECK(f->d != NULL, "msk_muscle_set_data_create");
-    msk_muscle_set_get_layout(f->set, &f->L);
-}
-
-static void random_state(const fixture *f, test_rng *r, double *x)
-{
-    const msk_muscle_set_layout *L = &f->L;
-    for (int k = 0; k < L->ncoord; k++) {
-        double lo = -0.1, hi = 0.1;
-        test_running_range(MSK_NAME(f->m, f->m->coords[k].name), &lo, &hi);
-        x[L->q + k] = test_uniform(r, 0.7 * lo, 0.7 * hi);
-        x[L->qdot + k] = test_uniform(r, -5, 5);
-    }
-    for (int i = 0; i < 3 * (L->nbody - 1); i++) x[L->scale + i] = test_uniform(r, 0.85, 1.15);
-    for (int i = 0; i < L->nmuscle; i++) {
-        x[L->activation + i] = test_uniform(r, 0.05, 1);
-        x[L->tendon_force + i] = test_uniform(r, 0.05, 1.2);
-        x[L->tendon_force_rate + i] = test_uniform(r, -10, 10);
-        x[L->volume + i] = test_uniform(r, 1, 1.2);
-    }
+    msf_load(f);
+    msk_muscle_set_config c = msf_config(f, NULL, NULL, MSK_GEOMETRY_NATIVE);
+    msf_create(f, &c);
+    if (!(*g = msk_native_geometry_create(f->m, &err))) msf_fail(&err);
 }
 
 /* Factors nbody x 3 (ground 1) and the native pose of muscle i (its
  * coordinates from x, the others at default) from the set's inputs. */
-static void native_inputs(const fixture *f, const double *x, int i, double *factors, double *q)
+static void native_inputs(const msf_fixture *f, const double *x, int i, double *factors, double *q)
 {
     const msk_muscle_set_layout *L = &f->L;
     const msk_muscle *mu = &f->m->muscles[i];
@@ -99,7 +47,7 @@ static void native_inputs(const fixture *f, const double *x, int i, double *fact
     }
 }
 
-static void wiring_check(fixture *f)
+static void wiring_check(const msf_fixture *f, msk_native_geometry *geom)
 {
     const msk_muscle_set_layout *L = &f->L;
     const msk_model *m = f->m;
@@ -107,7 +55,7 @@ static void wiring_check(fixture *f)
     double *fac = malloc(sizeof *fac * 3 * (size_t)m->nbody), *q = malloc(sizeof *q * (size_t)m->ncoord);
     double *torque = calloc((size_t)m->ncoord, sizeof *torque), *lam = malloc(sizeof *lam * (size_t)m->nmuscle);
     test_rng r = {16};
-    random_state(f, &r, x);
+    msf_random_state(f, &r, x);
     msk_muscle_set_eval(f->set, f->d, x, out, NULL);
     double k_mass, worst = 0, worst_torque = 0;
     native_inputs(f, x, 0, fac, q);
@@ -116,9 +64,9 @@ static void wiring_check(fixture *f)
         const msk_muscle *mu = &m->muscles[i];
         double R[MSK_NATIVE_MAX_COORD], p_out[MSK_MUSCLE_POINT_NOUT];
         native_inputs(f, x, i, fac, q);
-        double l = msk_native_geometry_eval(f->g, i, fac, q, R, NULL, NULL, NULL);
-        double v = msk_native_geometry_velocity(f->g, i, x + L->qdot, R, NULL, NULL, NULL, NULL);
-        double lambda = msk_native_geometry_lambda(f->g, i, fac, NULL);
+        double l = msk_native_geometry_eval(geom, i, fac, q, R, NULL, NULL, NULL);
+        double v = msk_native_geometry_velocity(geom, i, x + L->qdot, R, NULL, NULL, NULL, NULL);
+        double lambda = msk_native_geometry_lambda(geom, i, fac, NULL);
         TEST_CHECK(lambda == lam[i], "%s: lambda %.17g vs the set's %.17g", MSK_NAME(m, mu->name), lambda, lam[i]);
         msk_muscle_point_params p;
         p = (msk_muscle_point_params){mu->f_iso, mu->l_opt, mu->l_ts, mu->pennation, f->sigma[i], f->slow[i],
@@ -144,7 +92,7 @@ static void wiring_check(fixture *f)
     free(x); free(out); free(fac); free(q); free(torque); free(lam);
 }
 
-static void scaling_check(fixture *f)
+static void scaling_check(const msf_fixture *f, msk_native_geometry *geom)
 {
     const msk_muscle_set_layout *L = &f->L;
     int nf = 3 * (L->nbody - 1);
@@ -158,7 +106,7 @@ static void scaling_check(fixture *f)
     for (int i = 0; i < L->nmuscle; i++) {
         const msk_muscle *mu = &f->m->muscles[i];
         double g[MSK_NATIVE_MAX_DIR];
-        differ += msk_native_geometry_lambda(f->g, i, fac, g) != lam[i];
+        differ += msk_native_geometry_lambda(geom, i, fac, g) != lam[i];
         for (int j = 0; j < 3 * mu->nbody; j++) {
             int b = f->m->muscle_bodies[mu->body_adr + j / 3];
             if (b > 0) differ += dl[i * nf + 3 * (b - 1) + j % 3] != g[j];
@@ -185,93 +133,25 @@ static void scaling_check(fixture *f)
  * least 1e-2 (SI units): tfl_l's metabolic rate stays below 1.2e-4 W on
  * these states, the sum of terms that leave 5e-16 W of round-off (7e-12
  * of that scale between the scalar and the Jacobian path, both libm). */
-static void value_paths_check(fixture *f)
+static void value_paths_check(const msf_fixture *f)
 {
-    const msk_muscle_set_layout *L = &f->L;
-    enum { NSTATES = 6 };
-    size_t no = (size_t)L->noutput, ni = (size_t)L->ninput;
-    double *x = malloc(ni * NSTATES * sizeof *x), *scale = calloc(no, sizeof *scale);
-    double *vec = malloc(no * NSTATES * sizeof *vec), *sca = malloc(no * NSTATES * sizeof *sca);
-    double *tan = malloc(no * NSTATES * sizeof *tan), *jac = malloc((size_t)L->nnz * sizeof *jac);
-    test_rng r = {4242};
-    for (int n = 0; n < NSTATES; n++) {
-        double *xn = x + ni * n;
-        random_state(f, &r, xn);
-        if (n % 2) memcpy(xn + L->scale, x + L->scale, sizeof *x * 3 * (L->nbody - 1)); /* cached scaling too */
-        msk_muscle_set_eval(f->set, f->d, xn, vec + no * n, NULL);
-        muscle_set_eval_scalar(f->set, f->d, xn, sca + no * n);
-        msk_muscle_set_eval(f->set, f->d, xn, tan + no * n, jac);
-        for (size_t o = 0; o < no; o++) scale[o] = fmax(scale[o], fabs(sca[no * n + o]));
-    }
-    double worst_tan = 0, worst_sca = 0, worst_st = 0;
-    int wo = 0;
-    for (int n = 0; n < NSTATES; n++)
-        for (size_t o = 0; o < no; o++) {
-            double s = fmax(scale[o], 1e-2), et = fabs(vec[no * n + o] - tan[no * n + o]) / s;
-            if (et > worst_tan) { worst_tan = et; wo = (int)o; }
-            worst_sca = fmax(worst_sca, fabs(vec[no * n + o] - sca[no * n + o]) / s);
-            worst_st = fmax(worst_st, fabs(sca[no * n + o] - tan[no * n + o]) / s);
-        }
-    char on[128];
-    msk_muscle_set_output_name(f->set, wo, on, sizeof on);
-    printf("value path against the Jacobian path's values, %d states: worst %.2e of the output's scale (%s); against "
-           "the scalar value path %.2e; scalar against Jacobian path %.2e\n", NSTATES, worst_tan, on, worst_sca, worst_st);
-    TEST_CHECK(worst_tan <= 1e-13, "value path vs Jacobian path %.3g", worst_tan);
-    TEST_CHECK(worst_sca <= 1e-13, "value path vs scalar path %.3g", worst_sca);
-    free(x); free(scale); free(vec); free(sca); free(tan); free(jac);
+    double worst[3];
+    msf_value_paths_check(f, 6, 1e-2, worst);
+    TEST_CHECK(worst[0] <= 1e-13, "value path vs Jacobian path %.3g", worst[0]);
+    TEST_CHECK(worst[1] <= 1e-13, "value path vs scalar path %.3g", worst[1]);
 }
 
-static void jacobian_check(fixture *f)
+static void jacobian_check(const msf_fixture *f)
 {
-    const msk_muscle_set_layout *L = &f->L;
-    size_t no = (size_t)L->noutput, ni = (size_t)L->ninput;
-    double *x = malloc(ni * sizeof *x), *out = malloc(no * sizeof *out), *jac = malloc((size_t)L->nnz * sizeof *jac);
-    double *dense = calloc(no * ni, sizeof *dense), *best = malloc(no * sizeof *best);
-    double *op = malloc(no * sizeof *op), *om = malloc(no * sizeof *om);
-    unsigned char *in_pattern = calloc(no * ni, 1);
-    const int *rows = msk_muscle_set_pattern_rows(f->set), *cols = msk_muscle_set_pattern_cols(f->set);
-    for (int e = 0; e < L->nnz; e++) in_pattern[(size_t)rows[e] * ni + cols[e]] = 1;
-    test_rng r = {31};
-    double worst = 0, outside = 0;
-    int wo = 0, wi = 0;
-    random_state(f, &r, x);
-    msk_muscle_set_eval(f->set, f->d, x, out, jac);
-    for (int e = 0; e < L->nnz; e++) dense[(size_t)rows[e] * ni + cols[e]] = jac[e];
-    for (size_t i = 0; i < ni; i++) {
-        double x0 = x[i];
-        for (size_t o = 0; o < no; o++) best[o] = INFINITY;
-        for (double step = 1e-3; step > 1e-7; step /= 10) {
-            double h = step * fmax(1.0, fabs(x0));
-            x[i] = x0 + h;
-            msk_muscle_set_eval(f->set, f->d, x, op, NULL);
-            x[i] = x0 - h;
-            msk_muscle_set_eval(f->set, f->d, x, om, NULL);
-            x[i] = x0;
-            for (size_t o = 0; o < no; o++) {
-                double fd = (op[o] - om[o]) / (2 * h), J = dense[o * ni + i];
-                double floor = 1e-4 * fmax(1.0, fabs(out[o]));
-                best[o] = fmin(best[o], fabs(J - fd) / fmax(fmax(fabs(J), fabs(fd)), floor));
-                if (!in_pattern[o * ni + i] && step == 1e-5) outside = fmax(outside, fabs(fd) / fmax(1.0, fabs(out[o])));
-            }
-        }
-        for (size_t o = 0; o < no; o++)
-            if (best[o] > worst) { worst = best[o]; wo = (int)o; wi = (int)i; }
-    }
-    char on[128], in[128];
-    msk_muscle_set_output_name(f->set, wo, on, sizeof on);
-    msk_muscle_set_input_name(f->set, wi, in, sizeof in);
-    printf("Jacobian (%d x %d, %d pattern entries) against central differences, native geometry: worst relative "
-           "error %.2e (d %s / d %s); largest difference outside the pattern %.2e\n",
-           L->noutput, L->ninput, L->nnz, worst, on, in, outside);
+    double outside, worst = msf_jacobian_check(f, 1, "native geometry", &outside);
     TEST_CHECK(worst < 1e-5, "Jacobian worst %.3g", worst); /* test_muscle_set's bound */
     TEST_CHECK(outside < 1e-9, "outside the pattern %.3g", outside);
-    free(x); free(out); free(jac); free(dense); free(best); free(op); free(om); free(in_pattern);
 }
 
-static void refusal_check(fixture *f)
+static void refusal_check(const msf_fixture *f)
 {
     msk_error err;
-    msk_muscle_set_config c = config_of(f, (msk_geometry_source)7);
+    msk_muscle_set_config c = msf_config(f, NULL, NULL, (msk_geometry_source)7);
     msk_muscle_set *s = msk_muscle_set_create(&c, &err);
     TEST_CHECK(!s && strstr(err.message, "geometry source"), "an unknown geometry source must be refused");
     msk_muscle_set_destroy(s);
@@ -279,19 +159,15 @@ static void refusal_check(fixture *f)
 
 int main(void)
 {
-    fixture f;
-    setup(&f);
-    wiring_check(&f);
-    scaling_check(&f);
+    msf_fixture f;
+    msk_native_geometry *g;
+    setup(&f, &g);
+    wiring_check(&f, g);
+    scaling_check(&f, g);
     value_paths_check(&f);
     jacobian_check(&f);
     refusal_check(&f);
-    msk_muscle_set_data_destroy(f.d);
-    msk_muscle_set_destroy(f.set);
-    msk_native_geometry_destroy(f.g);
-    free(f.sigma);
-    free(f.slow);
-    free(f.limits);
-    msk_model_destroy(f.m);
+    msk_native_geometry_destroy(g);
+    msf_destroy(&f);
     return test_finish("test_muscle_set_native");
 }

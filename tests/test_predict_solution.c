@@ -150,7 +150,10 @@ static void check_kkt(predict_problem *p, const double *x, const nlp_duals *d)
 }
 
 /* A marathon on `mesh` intervals (free shape or free volumes) solved from
- * the guess with `optimizer predict`'s options; NULL if it could not be
+ * the guess with `optimizer predict`'s phase-1 options (MUMPS's pivot
+ * tolerance 1e-3): at the single phase's 1e-6 the mesh-2 solve converged in
+ * the release build (405 iterations) but not within 3000 in the Debug
+ * AddressSanitizer build; at 1e-3 in 355 and 935. NULL if it could not be
  * set up. *x is the solution (malloc'd), r Ipopt's result, and d (may be
  * NULL) gets Ipopt's multipliers (its arrays malloc'd here). */
 static predict_problem *solve_marathon(const char *model, int mesh, int shape_free, int volume_free, double **x,
@@ -167,7 +170,7 @@ static predict_problem *solve_marathon(const char *model, int mesh, int shape_fr
     }
     const nlp *np = predict_nlp(p);
     *x = malloc(sizeof(double) * np->nx);
-    nlp_options o = predict_solver_options(3000, 0, 2);
+    nlp_options o = predict_solver_options(3000, 0, 1);
     if (d) {
         *d = (nlp_duals){malloc(sizeof(double) * ((size_t)np->ng + 1)), malloc(sizeof(double) * (size_t)np->nx),
                          malloc(sizeof(double) * (size_t)np->nx), 0.0};

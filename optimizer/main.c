@@ -31,7 +31,7 @@ enum {
     OPT_MODEL, OPT_WEIGHTS, OPT_SCALES, OPT_VOLUMES, OPT_OUT, OPT_POSES, OPT_MUSCLE_PARAMETERS,
     OPT_INPUT, OPT_CONTACT, OPT_SHAPE, OPT_JACOBIAN, OPT_SPHERES, OPT_GAIT, OPT_JOINT_LIMITS,
     OPT_TASK, OPT_MESH, OPT_GUESS, OPT_THREADS, OPT_MAX_ITER, OPT_JOBS, OPT_RESUME, OPT_ALSO_PUBLISHED, OPT_EVALUATE,
-    OPT_PROTOCOL, OPT_GEOMETRY, OPT_KKT_REPORT,
+    OPT_PROTOCOL, OPT_GEOMETRY, OPT_KKT_REPORT, OPT_FORWARD_SECONDS,
     OPT_PAPER, OPT_ALLOW_EXTRAPOLATION, OPT_ONE_PHASE, /* flags */
     NOPT
 };
@@ -41,7 +41,7 @@ static const char *const option_names[NOPT] = {
     "--model", "--weights", "--scales", "--volumes", "--out", "--poses", "--muscle-parameters",
     "--input", "--contact", "--shape", "--jacobian", "--spheres", "--gait", "--joint-limits",
     "--task", "--mesh", "--guess", "--threads", "--max-iter", "--jobs", "--resume", "--also-published-factors",
-    "--evaluate", "--protocol", "--geometry", "--kkt-report",
+    "--evaluate", "--protocol", "--geometry", "--kkt-report", "--forward-seconds",
     "--paper", "--allow-extrapolation", "--one-phase",
 };
 
@@ -100,7 +100,7 @@ static int run_predict(const char *const *opt, msk_error *err)
     predict_run_args a = {{PREDICT_SPRINT, 50, opt[OPT_MODEL], opt[OPT_WEIGHTS], shared_dir(), opt[OPT_GUESS], NULL,
                            NULL, 0, 0, 0.0, 0, 0},
                           opt[OPT_OUT], 0, opt[OPT_RESUME] != NULL, opt[OPT_EVALUATE] != NULL,
-                          opt[OPT_ONE_PHASE] != NULL, opt[OPT_KKT_REPORT]};
+                          opt[OPT_ONE_PHASE] != NULL, opt[OPT_KKT_REPORT], 0.0};
     double *factors = NULL, *c_m = NULL, v;
     int status = MSK_EXIT_ERROR;
     if (!strcmp(opt[OPT_TASK], "marathon")) a.cfg.task = PREDICT_MARATHON;
@@ -126,6 +126,10 @@ static int run_predict(const char *const *opt, msk_error *err)
     if (opt[OPT_MAX_ITER] && (status = msk_cli_count("optimizer predict", "--max-iter", opt[OPT_MAX_ITER], 1, 1e7, &v)))
         goto done;
     if (opt[OPT_MAX_ITER]) a.max_iter = (int)v;
+    if (opt[OPT_FORWARD_SECONDS] && (status = msk_cli_count("optimizer predict", "--forward-seconds",
+                                                            opt[OPT_FORWARD_SECONDS], 1, 1e6, &v)))
+        goto done;
+    if (opt[OPT_FORWARD_SECONDS]) a.forward_seconds = v;
     status = MSK_EXIT_ERROR;
     if (opt[OPT_SCALES]) {
         if (!(factors = malloc(sizeof *factors * 3 * (size_t)g->nbody)) ||
@@ -185,10 +189,11 @@ static const msk_cli_command commands[] = {
     {"predict",
      "--task sprint|marathon --model M.osim --weights weights/NAME/ [--scales S.tsv] [--volumes V.tsv|free] "
      "[--shape free] [--mesh 50] [--guess MOTION.mot|SOLUTION] [--threads N] [--max-iter K] [--resume] [--evaluate] "
-     "[--geometry networks|native] [--one-phase] [--kkt-report K.tsv] --out reports/NAME/predict/CASE/",
+     "[--geometry networks|native] [--one-phase] [--kkt-report K.tsv] [--forward-seconds 120] "
+     "--out reports/NAME/predict/CASE/",
      BIT(OPT_TASK) | BIT(OPT_MODEL) | BIT(OPT_WEIGHTS) | BIT(OPT_SCALES) | BIT(OPT_VOLUMES) | BIT(OPT_SHAPE) | BIT(OPT_MESH) |
          BIT(OPT_GUESS) | BIT(OPT_THREADS) | BIT(OPT_MAX_ITER) | BIT(OPT_RESUME) | BIT(OPT_EVALUATE) | BIT(OPT_GEOMETRY) |
-         BIT(OPT_ONE_PHASE) | BIT(OPT_KKT_REPORT) | BIT(OPT_OUT),
+         BIT(OPT_ONE_PHASE) | BIT(OPT_KKT_REPORT) | BIT(OPT_FORWARD_SECONDS) | BIT(OPT_OUT),
      BIT(OPT_TASK) | BIT(OPT_MODEL) | BIT(OPT_WEIGHTS) | BIT(OPT_OUT), run_predict},
     {"table1",
      "--model M.osim --weights weights/NAME/ [--mesh 50] [--jobs 2] [--max-iter K] [--also-published-factors] "

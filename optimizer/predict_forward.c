@@ -940,11 +940,11 @@ static int forward_angles_plot(const predict_forward_result *r, const predict_pr
     return st;
 }
 
-int predict_forward_report(predict_problem *p, const double *x, const char *out_dir, FILE *log, char *summary,
-                           size_t size, msk_error *err)
+int predict_forward_report(predict_problem *p, const double *x, const predict_forward_options *o, const char *out_dir,
+                           FILE *log, char *summary, size_t size, msk_error *err)
 {
     predict_forward_result r;
-    if (predict_forward_check(p, x, &r, err)) return MSK_FAIL;
+    if (predict_forward_check_opts(p, x, o, &r, err)) return MSK_FAIL;
     char path[4096];
     snprintf(path, sizeof path, "%s/forward.json", out_dir);
     FILE *f;

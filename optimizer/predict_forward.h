@@ -157,14 +157,14 @@ void predict_forward_result_free(predict_forward_result *r);
 int predict_forward_write_json(const predict_forward_result *r, const predict_problem *p, FILE *f);
 
 /* What `optimizer predict` does after writing a solution: the check of x
- * with the default options, OUT_DIR/forward.json written whole (msk_atomic),
+ * with options o (NULL: the defaults), OUT_DIR/forward.json written whole (msk_atomic),
  * OUT_DIR/forward_angles.png (hip, knee and ankle forward beside the
  * collocation trajectory), the summary line into summary (size bytes, for
  * report.html; may be NULL) and to log (NULL: none). MSK_FAIL only when the
  * check could not be set up or a file not written; an integration that
  * stopped early is in the report. */
-int predict_forward_report(predict_problem *p, const double *x, const char *out_dir, FILE *log, char *summary,
-                           size_t size, msk_error *err);
+int predict_forward_report(predict_problem *p, const double *x, const predict_forward_options *o, const char *out_dir,
+                           FILE *log, char *summary, size_t size, msk_error *err);
 
 /* x with the forward trajectory written in: states at the nodes reached,
  * qddot and dfT/dt slacks at the collocation nodes from the forward

@@ -347,7 +347,10 @@ int predict_run(const predict_run_args *a, msk_error *err)
     }
     if (status == MSK_OK) status = predict_write_outputs(p, x, a->out_dir, err);
     char forward[1024] = "";
-    if (status == MSK_OK) status = predict_forward_report(p, x, a->out_dir, stderr, forward, sizeof forward, err);
+    predict_forward_options fo;
+    predict_forward_options_default(&fo);
+    if (a->forward_seconds > 0) fo.max_seconds = a->forward_seconds;
+    if (status == MSK_OK) status = predict_forward_report(p, x, &fo, a->out_dir, stderr, forward, sizeof forward, err);
     if (status == MSK_OK) status = predict_write_report(p, x, &s, status_name(r.status), forward, a->out_dir, err);
     if (status == MSK_OK)
         printf("%s: %s after %d iterations, %.1f s; speed %.4f m/s, tf %.5f s, step %.4f m, objective %.8g, "

@@ -34,6 +34,8 @@ typedef struct predict_run_args {
        per variable with Ipopt's multipliers into this TSV, and its largest
        entry per variable group on stderr (predict_kkt.c) */
     const char *kkt_report;
+    /* the forward check's wall-clock budget (s); 0: its default, 120 */
+    double forward_seconds;
 } predict_run_args;
 
 int predict_run(const predict_run_args *a, msk_error *err);

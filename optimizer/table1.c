@@ -168,7 +168,7 @@ static int run_case(const table1_args *a, const table1_case *c, const char *publ
     double *factors = NULL, *c_m = NULL;
     predict_run_args r = {{c->task, a->mesh, a->model_path, a->weights_dir, a->shared_dir, NULL, NULL, NULL, 1,
                            c->shape_free, 0.0, c->volume_free, 0},
-                          dir, a->max_iter, 1, 0, 0, NULL};
+                          dir, a->max_iter, 1, 0, 0, NULL, 0.0};
     int status = MSK_OK;
     if (c->native) { /* warm-started from the network solution (its solution.bin) */
         table1_case_dir(a, cases[c->depends].name, 0, dep, sizeof dep);

@@ -90,6 +90,13 @@ expect 1 "iterate of another problem" "$optimizer" predict --model "$model" --we
 expect 0 "" pred --task sprint --guess "$tmp/sprint" --evaluate --out "$tmp/evaluated"
 grep -q '"status": "Evaluated_Only"' "$tmp/evaluated/summary.json" || fail "--evaluate: summary status"
 cmp -s "$tmp/sprint/solution.bin" "$tmp/evaluated/solution.bin" || fail "--evaluate changed the solution"
+grep -q "time budget" "$tmp/evaluated/forward.json" && fail "--evaluate: the default forward check ran out of time"
+# --forward-seconds: the forward check's budget (this far-off iterate takes
+# 2-6 s to integrate; with 1 s it stops and says so)
+expect 0 "" pred --task sprint --guess "$tmp/sprint" --evaluate --forward-seconds 1 --out "$tmp/budget"
+grep -q "time budget (1 s) ran out" "$tmp/err" || fail "--forward-seconds 1: the check did not stop at its budget"
+grep -q '"completed": false' "$tmp/budget/forward.json" || fail "--forward-seconds 1: forward.json says completed"
+expect 2 "" pred --task sprint --forward-seconds 0 --out "$tmp/w"
 # usage
 expect 2 "" "$optimizer" predict --task sprint --model "$model" --weights "$weights"
 expect 1 "--task: 'walk' is not sprint or marathon" pred --task walk --out "$tmp/w"

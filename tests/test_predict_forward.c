@@ -245,7 +245,7 @@ int main(void)
                angles plot (with data) and the line for report.html */
             char dir[] = "/tmp/test_predict_forward_XXXXXX", path[64], line[1024] = "";
             if (mkdtemp(dir)) {
-                CHECK(predict_forward_report(p, xc, dir, stdout, line, sizeof line, &err) == MSK_OK);
+                CHECK(predict_forward_report(p, xc, NULL, dir, stdout, line, sizeof line, &err) == MSK_OK);
                 CHECK(strstr(line, "forward check") != NULL && strstr(line, "largest drift") != NULL);
                 snprintf(path, sizeof path, "%s/forward.json", dir);
                 FILE *jf = fopen(path, "r");

@@ -219,8 +219,9 @@ static double number(const char *dir, const char *key) { return table1_summary_n
 /* A number not there yet (a case not run or unfinished) is a dash, not "nan". */
 static void md_number(FILE *md, const char *format, double v)
 {
-    if (isfinite(v)) fprintf(md, format, v);
-    else fputc('-', md);
+    char buf[64];
+    table1_format(buf, sizeof buf, format, v);
+    fputs(buf, md);
 }
 
 /* The paper's findings as changes from the generic case (table1_findings). */
@@ -236,13 +237,13 @@ static void md_findings(const table1_args *a, FILE *md)
         fputs(" / ", md);
         md_number(md, format, f[k].ours_base);
         fputs(" | ", md);
-        md_number(md, "%+.1f %%", 100 * (f[k].ours / f[k].ours_base - 1));
+        md_number(md, "%+.1f %%", f[k].ours_change);
         fprintf(md, " | ");
         md_number(md, format, f[k].authors);
         fputs(" / ", md);
         md_number(md, format, f[k].authors_base);
         fputs(" | ", md);
-        md_number(md, "%+.1f %%", 100 * (f[k].authors / f[k].authors_base - 1));
+        md_number(md, "%+.1f %%", f[k].authors_change);
         fputs(" |\n", md);
     }
 }

@@ -65,8 +65,12 @@ typedef struct table1_finding {
     const char *quantity;    /* "speed" (m/s) or "marathon_kcal"                 */
     const char *what;        /* what the paper says it shows                     */
     double ours, ours_base, authors, authors_base;
+    double ours_change, authors_change; /* % of the base case */
 } table1_finding;
 #define TABLE1_NFINDING 8
+/* v printed with format f into buf, or "-" when v is not finite (a number
+ * of a case not run or unfinished). */
+void table1_format(char *buf, size_t size, const char *f, double v);
 void table1_findings(const table1_args *a, table1_finding f[TABLE1_NFINDING]);
 
 /* table1.html's capacity section (table1_capacity.c): joint torque

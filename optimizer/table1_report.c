@@ -87,7 +87,7 @@ double table1_authors_volume(int marathon, const char *muscle)
 }
 
 /* ---- the main table ------------------------------------------------------------ */
-static void fmt(char *buf, size_t size, const char *f, double v)
+void table1_format(char *buf, size_t size, const char *f, double v)
 {
     if (isfinite(v)) snprintf(buf, size, f, v);
     else snprintf(buf, size, "-");
@@ -110,14 +110,14 @@ static double authors_value(const table1_case *c, const char *quantity)
 void table1_findings(const table1_args *a, table1_finding f[TABLE1_NFINDING])
 {
     static const table1_finding rows[TABLE1_NFINDING] = {
-        {"sim3", "sim1", "speed", "sprint-optimised body segments, sprinting (paper: +17 %)", 0, 0, 0, 0},
-        {"sim4", "sim2", "marathon_kcal", "marathon-optimised body segments, marathon (paper: -36 %)", 0, 0, 0, 0},
-        {"sim5", "sim2", "marathon_kcal", "the sprint-optimised body in the marathon", 0, 0, 0, 0},
-        {"sim6", "sim1", "speed", "the marathon-optimised body sprinting", 0, 0, 0, 0},
-        {"sim7", "sim1", "speed", "sprint-optimised muscle volumes, sprinting (paper: +9.2 %)", 0, 0, 0, 0},
-        {"sim8", "sim2", "marathon_kcal", "marathon-optimised muscle volumes, marathon (paper: -1.5 %)", 0, 0, 0, 0},
-        {"sim9", "sim2", "marathon_kcal", "sprint-optimised volumes in the marathon (paper: 0.3 %)", 0, 0, 0, 0},
-        {"sim10", "sim1", "speed", "marathon-optimised volumes sprinting (paper: +2.3 %)", 0, 0, 0, 0}};
+        {"sim3", "sim1", "speed", "sprint-optimised body segments, sprinting (paper: +17 %)", 0, 0, 0, 0, 0, 0},
+        {"sim4", "sim2", "marathon_kcal", "marathon-optimised body segments, marathon (paper: -36 %)", 0, 0, 0, 0, 0, 0},
+        {"sim5", "sim2", "marathon_kcal", "the sprint-optimised body in the marathon", 0, 0, 0, 0, 0, 0},
+        {"sim6", "sim1", "speed", "the marathon-optimised body sprinting", 0, 0, 0, 0, 0, 0},
+        {"sim7", "sim1", "speed", "sprint-optimised muscle volumes, sprinting (paper: +9.2 %)", 0, 0, 0, 0, 0, 0},
+        {"sim8", "sim2", "marathon_kcal", "marathon-optimised muscle volumes, marathon (paper: -1.5 %)", 0, 0, 0, 0, 0, 0},
+        {"sim9", "sim2", "marathon_kcal", "sprint-optimised volumes in the marathon (paper: 0.3 %)", 0, 0, 0, 0, 0, 0},
+        {"sim10", "sim1", "speed", "marathon-optimised volumes sprinting (paper: +2.3 %)", 0, 0, 0, 0, 0, 0}};
     int n;
     const table1_case *cases = table1_cases(&n);
     for (int k = 0; k < TABLE1_NFINDING; k++) {
@@ -128,6 +128,8 @@ void table1_findings(const table1_args *a, table1_finding f[TABLE1_NFINDING])
             if (!strcmp(cases[i].name, f[k].name)) f[k].authors = authors_value(&cases[i], f[k].quantity);
             if (!strcmp(cases[i].name, f[k].base)) f[k].authors_base = authors_value(&cases[i], f[k].quantity);
         }
+        f[k].ours_change = 100 * (f[k].ours / f[k].ours_base - 1);
+        f[k].authors_change = 100 * (f[k].authors / f[k].authors_base - 1);
     }
 }
 
@@ -144,12 +146,12 @@ static void findings_section(const report *r)
     for (int k = 0; k < TABLE1_NFINDING; k++) {
         const char *format = !strcmp(f[k].quantity, "speed") ? "%.3f" : "%.0f";
         char ours[2][32], theirs[2][32], change[2][32];
-        fmt(ours[0], sizeof ours[0], format, f[k].ours);
-        fmt(ours[1], sizeof ours[1], format, f[k].ours_base);
-        fmt(theirs[0], sizeof theirs[0], format, f[k].authors);
-        fmt(theirs[1], sizeof theirs[1], format, f[k].authors_base);
-        fmt(change[0], sizeof change[0], "%+.1f %%", 100 * (f[k].ours / f[k].ours_base - 1));
-        fmt(change[1], sizeof change[1], "%+.1f %%", 100 * (f[k].authors / f[k].authors_base - 1));
+        table1_format(ours[0], sizeof ours[0], format, f[k].ours);
+        table1_format(ours[1], sizeof ours[1], format, f[k].ours_base);
+        table1_format(theirs[0], sizeof theirs[0], format, f[k].authors);
+        table1_format(theirs[1], sizeof theirs[1], format, f[k].authors_base);
+        table1_format(change[0], sizeof change[0], "%+.1f %%", f[k].ours_change);
+        table1_format(change[1], sizeof change[1], "%+.1f %%", f[k].authors_change);
         fprintf(o, "<tr><td>%s</td><td>%s</td><td style=\"text-align:left\">%s</td><td>%s / %s</td><td>%s</td>"
                    "<td>%s / %s</td><td>%s</td></tr>\n",
                 f[k].name, f[k].base, f[k].what, ours[0], ours[1], change[0], theirs[0], theirs[1], change[1]);
@@ -178,7 +180,7 @@ static void cases_table(const report *r, int published)
         for (int k = 2; k < 9; k++) v[k] = table1_summary_number(dir, keys[k]);
         table1_case_totals(dir, &v[0], &v[1], &runs); /* over every run, not the summary's last */
         v[1] /= 3600;
-        for (int k = 0; k < 9; k++) fmt(cell[k], sizeof cell[k], f[k], v[k]);
+        for (int k = 0; k < 9; k++) table1_format(cell[k], sizeof cell[k], f[k], v[k]);
         if (runs > 1) snprintf(cell[1] + strlen(cell[1]), sizeof cell[1] - strlen(cell[1]), " (%d runs)", runs);
         if (isfinite(v[1])) {
             ours += v[1];
@@ -227,10 +229,10 @@ static void factors_table(const report *r, const char *name, int k, const double
     double bmi = table1_summary_number(dir, "bmi");
     const table1_case *c = find_case(r, name);
     char cell[4][32];
-    fmt(cell[0], sizeof cell[0], "%.4f", mass / 75.2);
-    fmt(cell[1], sizeof cell[1], "%.2f", mass);
-    fmt(cell[2], sizeof cell[2], "%.4f", h);
-    fmt(cell[3], sizeof cell[3], "%.2f", bmi);
+    table1_format(cell[0], sizeof cell[0], "%.4f", mass / 75.2);
+    table1_format(cell[1], sizeof cell[1], "%.2f", mass);
+    table1_format(cell[2], sizeof cell[2], "%.4f", h);
+    table1_format(cell[3], sizeof cell[3], "%.2f", bmi);
     fprintf(o, "</table>\n<p>k_mass %s (authors %.4f), mass %s kg (%.2f), height %s m (%.4f), BMI %s (%.2f).</p>\n",
             cell[0], authors_k_mass[k], cell[1], c->mass, cell[2], c->h, cell[3], c->bmi);
 }
@@ -422,7 +424,7 @@ static void surrogate_section(const report *r)
         for (int k = 0; k < 4; k++) {
             char dir[4200], cell[32];
             table1_case_dir(r->a, names[k], 0, dir, sizeof dir);
-            fmt(cell, sizeof cell, "%.4f", table1_summary_number(dir, keys[q]));
+            table1_format(cell, sizeof cell, "%.4f", table1_summary_number(dir, keys[q]));
             fprintf(o, "<td>%s</td>", cell);
         }
         fprintf(o, "</tr>\n");

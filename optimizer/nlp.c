@@ -1,6 +1,7 @@
 /* nlp.c - NLP description, Ipopt driver, finite-difference check (nlp.h). */
 #define _POSIX_C_SOURCE 200809L /* setenv, clock_gettime */
 #include "nlp.h"
+#include "mumps_order.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -278,6 +279,7 @@ int nlp_solve(const nlp *p, const nlp_options *o, double *x, nlp_result *r, msk_
        after about ten iterations. One Scotch thread makes each solve the
        same bytes (the ordering is done once per solve: no time lost). */
     setenv("SCOTCH_PTHREAD_NUMBER", "1", 1);
+    mumps_order_set_seeds(o->ordering_seeds);
     nlp_duals *d = o->duals;
     int status = IpoptSolve(ip, x, g, &obj, d ? d->g : NULL, d ? d->x_lo : NULL, d ? d->x_hi : NULL, (UserDataPtr)&ctx);
     if (d) d->mu = ctx.mu;
@@ -287,6 +289,7 @@ int nlp_solve(const nlp *p, const nlp_options *o, double *x, nlp_result *r, msk_
     r->status = status;
     r->iterations = ctx.iterations;
     r->objective = obj;
+    mumps_order_last(&r->ordering_seed, &r->ordering_flops);
     r->seconds = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
     return MSK_OK;
 }

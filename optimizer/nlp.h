@@ -86,6 +86,9 @@ typedef struct nlp_options {
        other linear-solver options) */
     nlp_duals *duals;
     int warm_duals;
+    /* > 1: MUMPS's Scotch ordering is the best of this many seeds by
+       estimated flops (mumps_order.h); 0 or 1: seed 1 */
+    int ordering_seeds;
 } nlp_options;
 
 typedef struct nlp_result {
@@ -93,6 +96,8 @@ typedef struct nlp_result {
     int iterations;
     double objective;
     double seconds;
+    int ordering_seed;           /* the Scotch seed MUMPS's ordering used   */
+    double ordering_flops;       /* MUMPS's estimated flops per factorisation */
 } nlp_result;
 
 void nlp_init(nlp *p);

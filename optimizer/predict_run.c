@@ -209,6 +209,10 @@ static int make_dir(const char *path, msk_error *err)
  * 1e-4 with multipliers mu / slack (nlp.h) starts it near where it
  * stopped (README).
  */
+/* Scotch seeds tried for MUMPS's ordering (mumps_order.h): on the mesh-50
+ * sprint's KKT system seeds 1-6 gave 8.8-11.1 GFlop per factorisation
+ * (README); each try is one analysis (2-4 s), once per phase. */
+#define PREDICT_ORDERING_SEEDS 8
 #define BOUND_PUSHES "bound_push=1e-32,bound_frac=1e-32,slack_bound_push=1e-32,slack_bound_frac=1e-32"
 nlp_options predict_solver_options(int max_iter, int warm, int phase)
 {
@@ -216,7 +220,7 @@ nlp_options predict_solver_options(int max_iter, int warm, int phase)
                          .print_level = 0, .bfgs = 1,
                          .ipopt_options = phase == 1 ? BOUND_PUSHES ",mumps_pivtol=1e-3,mumps_pivtolmax=1e-3"
                                                      : BOUND_PUSHES ",mumps_pivtolmax=1e-6",
-                         .warm_mu = warm ? 1e-4 : 0.0};
+                         .warm_mu = warm ? 1e-4 : 0.0, .ordering_seeds = PREDICT_ORDERING_SEEDS};
 }
 
 /* Two phases (README). With MUMPS's pivot tolerance at 1e-6 Ipopt meets
@@ -238,6 +242,13 @@ static nlp_options phase_options(int max_iter, int warm, int phase, progress *g,
     return o;
 }
 
+static void print_ordering(const nlp_result *r, int phase)
+{
+    fprintf(stderr, "optimizer predict: phase %d: MUMPS's ordering from Scotch seed %d, the best of %d seeds tried: "
+                    "%.2f GFlop per factorisation (MUMPS's estimate)\n",
+            phase, r->ordering_seed, PREDICT_ORDERING_SEEDS, 1e-9 * r->ordering_flops);
+}
+
 static int predict_solve(predict_problem *p, progress *g, int max_iter, int warm, const char *kkt_report, double *x,
                          nlp_result *r, int *phase1_iterations, msk_error *err)
 {
@@ -251,6 +262,7 @@ static int predict_solve(predict_problem *p, progress *g, int max_iter, int warm
         nlp_options o = phase_options(max_iter, warm, 1, g, &d);
         g->stall_check = 1;
         status = nlp_solve(np, &o, x, r, err);
+        if (status == MSK_OK) print_ordering(r, 1);
         *phase1_iterations = r->iterations;
         g->stall_check = 0;
         if (status == MSK_OK && g->stalled) {
@@ -272,6 +284,7 @@ static int predict_solve(predict_problem *p, progress *g, int max_iter, int warm
         g->iter0 = *phase1_iterations;
         g->saved_at = 0;
         status = nlp_solve(np, &o, x, &r2, err);
+        if (status == MSK_OK) print_ordering(&r2, 2);
         r2.iterations += *phase1_iterations;
         r2.seconds += *phase1_iterations ? r->seconds : 0;
         *r = r2;

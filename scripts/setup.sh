@@ -11,6 +11,7 @@ packages=(
     libhdf5-dev hdf5-tools           # datasets and network weights
     libsimbody-dev libsundials-dev   # validator: dynamics
     coinor-libipopt-dev              # optimizer
+    libmumps-seq-dev libscotch-dev   # optimizer: mumps_order.c (Ipopt's MUMPS, its Scotch ordering)
     libopenblas0-serial              # optimizer: MUMPS's dense fronts (reference BLAS is ~10x slower)
     libopencv-dev                    # validator: plots
     libomp-dev clang                 # OpenMP under clang, libFuzzer targets

@@ -31,7 +31,7 @@ enum {
     OPT_MODEL, OPT_WEIGHTS, OPT_SCALES, OPT_VOLUMES, OPT_OUT, OPT_POSES, OPT_MUSCLE_PARAMETERS,
     OPT_INPUT, OPT_CONTACT, OPT_SHAPE, OPT_JACOBIAN, OPT_SPHERES, OPT_GAIT, OPT_JOINT_LIMITS,
     OPT_TASK, OPT_MESH, OPT_GUESS, OPT_THREADS, OPT_MAX_ITER, OPT_JOBS, OPT_RESUME, OPT_ALSO_PUBLISHED, OPT_EVALUATE,
-    OPT_PROTOCOL, OPT_GEOMETRY, OPT_KKT_REPORT, OPT_FORWARD_SECONDS,
+    OPT_PROTOCOL, OPT_GEOMETRY, OPT_KKT_REPORT, OPT_FORWARD_SECONDS, OPT_CASES,
     OPT_PAPER, OPT_ALLOW_EXTRAPOLATION, OPT_ONE_PHASE, /* flags */
     NOPT
 };
@@ -41,7 +41,7 @@ static const char *const option_names[NOPT] = {
     "--model", "--weights", "--scales", "--volumes", "--out", "--poses", "--muscle-parameters",
     "--input", "--contact", "--shape", "--jacobian", "--spheres", "--gait", "--joint-limits",
     "--task", "--mesh", "--guess", "--threads", "--max-iter", "--jobs", "--resume", "--also-published-factors",
-    "--evaluate", "--protocol", "--geometry", "--kkt-report", "--forward-seconds",
+    "--evaluate", "--protocol", "--geometry", "--kkt-report", "--forward-seconds", "--cases",
     "--paper", "--allow-extrapolation", "--one-phase",
 };
 
@@ -154,7 +154,7 @@ done:
 static int run_table1(const char *const *opt, msk_error *err)
 {
     table1_args a = {opt[OPT_MODEL], opt[OPT_WEIGHTS], shared_dir(), opt[OPT_OUT], 50, 2, 0,
-                     opt[OPT_ALSO_PUBLISHED] != NULL, 0};
+                     opt[OPT_ALSO_PUBLISHED] != NULL, 0, opt[OPT_CASES]};
     double v;
     int st;
     if (opt[OPT_MESH] && (st = msk_cli_count("optimizer table1", "--mesh", opt[OPT_MESH], 1, 1000, &v))) return st;
@@ -197,9 +197,9 @@ static const msk_cli_command commands[] = {
      BIT(OPT_TASK) | BIT(OPT_MODEL) | BIT(OPT_WEIGHTS) | BIT(OPT_OUT), run_predict},
     {"table1",
      "--model M.osim --weights weights/NAME/ [--mesh 50] [--jobs 2] [--max-iter K] [--also-published-factors] "
-     "[--evaluate] --out reports/NAME/table1/",
+     "[--cases sim3_native,sim4_native] [--evaluate] --out reports/NAME/table1/",
      BIT(OPT_MODEL) | BIT(OPT_WEIGHTS) | BIT(OPT_MESH) | BIT(OPT_JOBS) | BIT(OPT_MAX_ITER) | BIT(OPT_ALSO_PUBLISHED) |
-         BIT(OPT_EVALUATE) | BIT(OPT_OUT),
+         BIT(OPT_CASES) | BIT(OPT_EVALUATE) | BIT(OPT_OUT),
      BIT(OPT_MODEL) | BIT(OPT_WEIGHTS) | BIT(OPT_OUT), run_table1},
 };
 

@@ -307,8 +307,36 @@ static void write_tables(const table1_args *a, int published)
         fprintf(stderr, "optimizer table1: warning: table1.html: %s\n", err.message);
 }
 
+/* Is case `name` one of --cases's comma-separated names (all when none)? */
+static int case_selected(const table1_args *a, const char *name)
+{
+    if (!a->cases) return 1;
+    size_t n = strlen(name);
+    for (const char *p = a->cases; *p;) {
+        const char *e = strchr(p, ',');
+        size_t len = e ? (size_t)(e - p) : strlen(p);
+        if (len == n && !strncmp(p, name, n)) return 1;
+        p += len + (e != NULL);
+    }
+    return 0;
+}
+
+/* Every name of --cases is a case's. */
+static int check_case_names(const table1_args *a, msk_error *err)
+{
+    for (const char *p = a->cases; p && *p;) {
+        const char *e = strchr(p, ',');
+        int len = e ? (int)(e - p) : (int)strlen(p), known = 0;
+        for (int i = 0; i < NCASE; i++) known |= (int)strlen(cases[i].name) == len && !strncmp(p, cases[i].name, len);
+        if (!known) return msk_error_set(err, "--cases: '%.*s' is not one of sim1 .. sim10, sim3_native, sim4_native", len, p);
+        p += len + (e != NULL);
+    }
+    return MSK_OK;
+}
+
 int table1_run(const table1_args *a, msk_error *err)
 {
+    if (check_case_names(a, err)) return MSK_FAIL;
     mkdir(a->out_dir, 0777);
     char pub5[4200], pub6[4200];
     snprintf(pub5, sizeof pub5, "%s/published_sim5_scales.tsv", a->out_dir);
@@ -317,7 +345,7 @@ int table1_run(const table1_args *a, msk_error *err)
         (write_published(pub5, published_sim5, err) || write_published(pub6, published_sim6, err)))
         return MSK_FAIL;
     int n = NCASE + (a->also_published ? 2 : 0);
-    int state[NCASE + 2] = {0}; /* 0 waiting, 1 running, 2 done, 3 failed */
+    int state[NCASE + 2] = {0}; /* 0 waiting, 1 running, 2 done, 3 failed, 4 not in --cases */
     pid_t pids[NCASE + 2] = {0};
     for (int i = 0; i < n; i++) {
         char dir[4200], status[64];
@@ -325,7 +353,12 @@ int table1_run(const table1_args *a, msk_error *err)
         table1_case_dir(a, c->name, i >= NCASE, dir, sizeof dir);
         table1_summary_status(dir, status, sizeof status);
         if (table1_finished(status)) state[i] = 2;
+        else if (!case_selected(a, c->name)) state[i] = 4; /* not run now */
     }
+    for (int i = 0; i < NCASE; i++)
+        if (state[i] == 0 && cases[i].depends >= 0 && state[cases[i].depends] == 4)
+            return msk_error_set(err, "--cases: %s starts from %s, which is neither finished nor in --cases",
+                                 cases[i].name, cases[cases[i].depends].name);
     int running = 0, jobs = a->jobs > 0 ? a->jobs : 2;
     for (; !a->report_only;) {
         int waiting = 0;
@@ -359,9 +392,9 @@ int table1_run(const table1_args *a, msk_error *err)
         write_tables(a, a->also_published);
     }
     write_tables(a, a->also_published);
-    int failed = 0;
-    for (int i = 0; i < n; i++) failed += state[i] == 3;
-    printf("table1: %d cases, %d failed; %s/table1.md\n", n, failed, a->out_dir);
+    int failed = 0, left_out = 0;
+    for (int i = 0; i < n; i++) failed += state[i] == 3, left_out += state[i] == 4;
+    printf("table1: %d cases (%d not in --cases), %d failed; %s/table1.md\n", n, left_out, failed, a->out_dir);
     return failed ? msk_error_set(err, "%d of %d cases failed (their log.txt says why; rerun to resume)", failed, n)
                   : MSK_OK;
 }

@@ -17,6 +17,7 @@ typedef struct table1_args {
     const char *model_path, *weights_dir, *shared_dir, *out_dir;
     int mesh, jobs, max_iter, also_published;
     int report_only;                 /* --evaluate: tables and report of what is on disk, no solve */
+    const char *cases;               /* --cases a,b,...: run only these (NULL: all); the table has all */
 } table1_args;
 
 int table1_run(const table1_args *a, msk_error *err);

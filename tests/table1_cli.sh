@@ -5,7 +5,8 @@
 # sim3/sim4 again on the native geometry from their solutions, plus the
 # factor sets the authors loaded), table1.tsv / table1.md; with the
 # authors' factor sets the body mass, height and BMI are the authors' (spec 8:
-# 83.35 kg, 1.808 m, 25.50 and 54.21 kg, 1.760 m, 17.50).
+# 83.35 kg, 1.808 m, 25.50 and 54.21 kg, 1.760 m, 17.50). --cases runs only
+# the named cases.
 set -uo pipefail
 optimizer=$1 weights=$2
 here=$(cd "$(dirname "$0")" && pwd)
@@ -14,6 +15,16 @@ shared=${MSK_SHARED:-../shared}
 model=$shared/models/Hamner_modified.osim
 tmp=$(mktemp -d "${TMPDIR:-/tmp}/table1_cli.XXXXXX")
 trap 'rm -rf "$tmp"' EXIT
+# --cases: only the named ones run (the table still lists all); a name that
+# is no case's, or a case whose starting case is neither done nor named, is
+# refused before anything runs
+expect 0 "" "$optimizer" table1 --model "$model" --weights "$weights" --mesh 2 --max-iter 1 --cases sim1 --out "$tmp/c"
+[[ -s $tmp/c/sim1/summary.json && ! -e $tmp/c/sim2 ]] || fail "--cases sim1 ran other cases or not sim1"
+[[ $(grep -cE '^\| sim[^|]* \| (sprint|marathon) \|' "$tmp/c/table1.md") == 12 ]] || fail "--cases sim1: table1.md lacks rows"
+expect 1 "'bogus' is not one of" "$optimizer" table1 --model "$model" --weights "$weights" --cases sim1,bogus --out "$tmp/c"
+expect 1 "sim5 starts from sim3, which is neither finished nor in --cases" "$optimizer" table1 --model "$model" \
+    --weights "$weights" --mesh 2 --max-iter 1 --cases sim5 --out "$tmp/c"
+[[ ! -e $tmp/c/sim5 ]] || fail "--cases sim5 without sim3 started sim5"
 expect 0 "" "$optimizer" table1 --model "$model" --weights "$weights" --mesh 2 --max-iter 1 --jobs 2 \
     --also-published-factors --out "$tmp/t"
 rows() { grep -cE '^\| sim[^|]* \| (sprint|marathon) \|' "$tmp/t/table1.md"; }

@@ -307,16 +307,26 @@ static void write_tables(const table1_args *a, int published)
         fprintf(stderr, "optimizer table1: warning: table1.html: %s\n", err.message);
 }
 
-/* Is case `name` one of --cases's comma-separated names (all when none)? */
+/* The comma-separated name at *p: *name and its length; *p moves past it
+ * and its comma. */
+static size_t next_listed(const char **p, const char **name)
+{
+    const char *e = strchr(*p, ',');
+    size_t len = e ? (size_t)(e - *p) : strlen(*p);
+    *name = *p;
+    *p += len + (e != NULL);
+    return len;
+}
+
+static int same_name(const char *s, size_t len, const char *name) { return strlen(name) == len && !strncmp(s, name, len); }
+
+/* Is case `name` one of --cases's names (all when none)? */
 static int case_selected(const table1_args *a, const char *name)
 {
     if (!a->cases) return 1;
-    size_t n = strlen(name);
-    for (const char *p = a->cases; *p;) {
-        const char *e = strchr(p, ',');
-        size_t len = e ? (size_t)(e - p) : strlen(p);
-        if (len == n && !strncmp(p, name, n)) return 1;
-        p += len + (e != NULL);
+    for (const char *p = a->cases, *s; *p;) {
+        size_t len = next_listed(&p, &s);
+        if (same_name(s, len, name)) return 1;
     }
     return 0;
 }
@@ -324,12 +334,12 @@ static int case_selected(const table1_args *a, const char *name)
 /* Every name of --cases is a case's. */
 static int check_case_names(const table1_args *a, msk_error *err)
 {
-    for (const char *p = a->cases; p && *p;) {
-        const char *e = strchr(p, ',');
-        int len = e ? (int)(e - p) : (int)strlen(p), known = 0;
-        for (int i = 0; i < NCASE; i++) known |= (int)strlen(cases[i].name) == len && !strncmp(p, cases[i].name, len);
-        if (!known) return msk_error_set(err, "--cases: '%.*s' is not one of sim1 .. sim10, sim3_native, sim4_native", len, p);
-        p += len + (e != NULL);
+    for (const char *p = a->cases, *s; p && *p;) {
+        size_t len = next_listed(&p, &s);
+        int known = 0;
+        for (int i = 0; i < NCASE; i++) known |= same_name(s, len, cases[i].name);
+        if (!known)
+            return msk_error_set(err, "--cases: '%.*s' is not one of sim1 .. sim10, sim3_native, sim4_native", (int)len, s);
     }
     return MSK_OK;
 }

@@ -11,6 +11,7 @@
 #include <time.h>
 
 #include "msk/io.h"
+#include "msk/json.h"
 #include "predict_forward.h"
 #include "predict_internal.h"
 #include "predict_run.h"
@@ -164,7 +165,10 @@ static int write_summary(const char *path, const predict_run_args *a, const pred
             a->cfg.task == PREDICT_SPRINT ? "sprint" : "marathon", a->cfg.mesh,
             a->cfg.native_geometry ? "native" : "networks", status_name(r->status), r->iterations,
             phase1_iterations);
-    fprintf(f, "  \"wall_seconds\": %.3f,\n  \"ipopt_seconds\": %.3f,\n", wall, r->seconds);
+    /* where the solve started (a resumed run: from its iterate.bin) */
+    fputs("  \"initial_guess\": ", f);
+    msk_json_string(f, a->cfg.guess_motion ? a->cfg.guess_motion : "spec 6.7 (IK_average_sprinting_HGC_mtp.mot)");
+    fprintf(f, ",\n  \"wall_seconds\": %.3f,\n  \"ipopt_seconds\": %.3f,\n", wall, r->seconds);
     fprintf(f, "  \"speed\": %.6f,\n  \"final_time\": %.6f,\n  \"step_length\": %.6f,\n  \"step_frequency\": %.6f,\n",
             s->speed, s->tf, s->step_length, s->frequency);
     fprintf(f, "  \"body_mass\": %.6f,\n  \"height\": %.6f,\n  \"bmi\": %.6f,\n", s->body_mass, s->height, s->bmi);

@@ -28,13 +28,13 @@ static const table1_case cases[] = {
     {"sim5", "16", PREDICT_MARATHON, 0, 0, 2, "scales.tsv", 3.33, 0.25636, 0.854, 83.35, 1.8080, 25.50, 3109, 0.89, 620,
      "ok", 0},
     {"sim6", "15", PREDICT_SPRINT, 0, 0, 3, "scales.tsv", 8.178, 0.23948, 1.958, 54.21, 1.7600, 17.50, 2535, 12.64, 5112,
-     "ok", 0},
+     "ok", 0, "sim1"},
     {"sim7", "18", PREDICT_SPRINT, 0, 1, -1, NULL, 8.883, 0.23323, 2.072, 75.20, 1.8053, 23.07, 3745, 17.20, 5412, "ok", 0},
     {"sim8", "17", PREDICT_MARATHON, 0, 1, -1, NULL, 3.33, 0.28116, 0.936, 75.20, 1.8053, 23.07, 3219, 1.62, 774, "ok", 0},
     {"sim9", "19", PREDICT_MARATHON, 0, 0, 6, "volumes.tsv", 3.33, 0.28011, 0.933, 75.20, 1.8053, 23.07, 3277, 2.07, 882,
      "ok", 0},
     {"sim10", "20", PREDICT_SPRINT, 0, 0, 7, "volumes.tsv", 8.320, 0.24201, 2.013, 75.20, 1.8053, 23.07, 3894, 9.86, 3688,
-     "Restoration Failed", 0},
+     "Restoration Failed", 0, "sim1"},
     {"sim3_native", "12", PREDICT_SPRINT, 1, 0, 2, NULL, 9.486, 0.20233, 1.919, 83.54, 1.8100, 25.50, 3818, 3.49, 1466,
      "ok", 1},
     {"sim4_native", "14", PREDICT_MARATHON, 1, 0, 3, NULL, 3.33, 0.28080, 0.935, 54.21, 1.7600, 17.50, 2074, 1.74, 870,
@@ -60,6 +60,14 @@ const table1_case *table1_cases(int *n)
 }
 
 const char *const *table1_group_bodies(int g) { return group_bodies[g]; }
+
+/* Index of the case whose solution is c's initial guess, or -1. */
+static int guess_case(const table1_case *c)
+{
+    for (int i = 0; c->guess_from && i < NCASE; i++)
+        if (!strcmp(cases[i].name, c->guess_from)) return i;
+    return -1;
+}
 
 static int write_published(const char *path, const double f[4][3], msk_error *err)
 {
@@ -170,6 +178,11 @@ static int run_case(const table1_args *a, const table1_case *c, const char *publ
                            c->shape_free, 0.0, c->volume_free, 0},
                           dir, a->max_iter, 1, 0, 0, NULL, 0.0};
     int status = MSK_OK;
+    char guess[4200];
+    if (guess_case(c) >= 0) {
+        table1_case_dir(a, c->guess_from, 0, guess, sizeof guess);
+        r.cfg.guess_motion = guess;
+    }
     if (c->native) { /* warm-started from the network solution (its solution.bin) */
         table1_case_dir(a, cases[c->depends].name, 0, dep, sizeof dep);
         r.cfg.guess_motion = dep;
@@ -365,20 +378,24 @@ int table1_run(const table1_args *a, msk_error *err)
         if (table1_finished(status)) state[i] = 2;
         else if (!case_selected(a, c->name)) state[i] = 4; /* not run now */
     }
-    for (int i = 0; i < NCASE; i++)
-        if (state[i] == 0 && cases[i].depends >= 0 && state[cases[i].depends] == 4)
-            return msk_error_set(err, "--cases: %s starts from %s, which is neither finished nor in --cases",
-                                 cases[i].name, cases[cases[i].depends].name);
+    for (int i = 0; i < NCASE; i++) {
+        int from[2] = {cases[i].depends, guess_case(&cases[i])};
+        for (int k = 0; k < 2; k++)
+            if (state[i] == 0 && from[k] >= 0 && state[from[k]] == 4)
+                return msk_error_set(err, "--cases: %s starts from %s, which is neither finished nor in --cases",
+                                     cases[i].name, cases[from[k]].name);
+    }
     int running = 0, jobs = a->jobs > 0 ? a->jobs : 2;
     for (; !a->report_only;) {
         int waiting = 0;
         for (int i = 0; i < n; i++) {
             const table1_case *c = i < NCASE ? &cases[i] : &cases[i == NCASE ? 4 : 5];
             int dep = i < NCASE ? c->depends : -1; /* the published variants load the tables above */
+            int from = guess_case(c);
             if (state[i] != 0) continue;
-            if (dep >= 0 && state[dep] == 3) { state[i] = 3; continue; }
+            if ((dep >= 0 && state[dep] == 3) || (from >= 0 && state[from] == 3)) { state[i] = 3; continue; }
             waiting++;
-            if (running >= jobs || (dep >= 0 && state[dep] != 2)) continue;
+            if (running >= jobs || (dep >= 0 && state[dep] != 2) || (from >= 0 && state[from] != 2)) continue;
             const char *published = i == NCASE ? pub5 : i == NCASE + 1 ? pub6 : NULL;
             pids[i] = start_case(a, c, published);
             if (pids[i] < 0) return msk_error_set(err, "fork: %s", strerror(errno));

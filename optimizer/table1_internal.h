@@ -24,6 +24,10 @@ typedef struct table1_case {
        native geometry, warm-started from its solution (authors' values:
        those of that case, for comparison only) */
     int native;
+    /* case whose solution is the initial guess (NULL: spec 6.7's guess):
+       the sprint cross-evaluations start from sim1's sprint, not from
+       spec 6.7's walking-speed guess, where sim6 stalled infeasible */
+    const char *guess_from;
 } table1_case;
 
 /* The ten cases in the paper's order (sim1..sim10), then sim3 and sim4

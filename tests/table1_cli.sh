@@ -34,6 +34,13 @@ for c in sim1 sim3 sim5 sim9 sim10 sim5_published sim3_native sim4_native; do
     [[ -s $tmp/t/$c/summary.json ]] || fail "no $c/summary.json"
 done
 [[ -s $tmp/t/sim3/scales.tsv && -s $tmp/t/sim7/volumes.tsv ]] || fail "sim3 scales.tsv / sim7 volumes.tsv missing"
+# the sprint cross-evaluations start from sim1's solution, the rest from spec 6.7's guess
+for c in sim6 sim10 sim6_published; do
+    grep -qF "\"initial_guess\": \"$tmp/t/sim1\"" "$tmp/t/$c/summary.json" || fail "$c did not start from sim1's solution"
+done
+for c in sim1 sim5 sim9 sim5_published; do
+    grep -q '"initial_guess": "spec 6.7' "$tmp/t/$c/summary.json" || fail "$c did not start from spec 6.7's guess"
+done
 grep -q "resuming\|mesh 2" "$tmp/t/sim5/log.txt" || fail "sim5 has no log"
 # the surrogate check: sim3/sim4 again on the native geometry, from their solutions
 grep -q '"geometry": "native"' "$tmp/t/sim3_native/summary.json" || fail "sim3_native not on the native geometry"
@@ -108,5 +115,10 @@ grep -q "sim3 has not finished" "$tmp/t/table1.html" && fail "table1.html: a fin
 awk -v f="$(peak capacity_shape sim3 hip_flexion_l flexion)" 'BEGIN {exit !(f != "" && (f < 0.99 || f > 1.01))}' ||
     fail "capacity: sim3's hip flexion capacity '$(peak capacity_shape sim3 hip_flexion_l flexion)'"
 grep -q "<td>sim3</td>" "$tmp/t/table1.html" || fail "table1.html: no capacity row of sim3"
+# a case whose guess (sim1's solution) is neither finished nor named is refused
+sed -i 's/"status": "[^"]*"/"status": "Solve_Succeeded"/' "$tmp/t/sim4/summary.json"
+mv "$tmp/t/sim1/summary.json" "$tmp/sim1_summary.json"
+expect 1 "sim6 starts from sim1, which is neither finished nor in --cases" "$optimizer" table1 --model "$model" \
+    --weights "$weights" --mesh 2 --max-iter 1 --cases sim6 --out "$tmp/t"
 expect 2 "" "$optimizer" table1 --model "$model" --weights "$weights"
 summary

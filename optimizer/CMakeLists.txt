@@ -5,7 +5,7 @@
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 
-add_library(optimizer_core STATIC nlp.c vetted.c capacity.c capacity_cmd.c capacity_paper.c muscle_params.c dynamics_cmd.c
+add_library(optimizer_core STATIC nlp.c predict_stall.c vetted.c capacity.c capacity_cmd.c capacity_paper.c muscle_params.c dynamics_cmd.c
                            muscles_cmd.c table_io.c predict.c predict_guess.c
                            predict_run.c predict_kkt.c predict_output.c predict_report.c table1.c table1_report.c table1_capacity.c predict_forward.c
                            mumps_order.c)

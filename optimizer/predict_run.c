@@ -15,6 +15,7 @@
 #include "predict_forward.h"
 #include "predict_internal.h"
 #include "predict_run.h"
+#include "predict_stall.h"
 
 /* MSKITER2 files carry the solve's phase (see predict_solve); MSKITER1
    files (earlier builds) are read as phase 1. */
@@ -64,22 +65,6 @@ static int read_vector(const char *path, const predict_problem *p, double *x, in
     return 1;
 }
 
-/* Phase 1 stops when the objective has stalled: over the last
- * STALL_WINDOW + 1 iterations it spread by less than STALL_SPREAD of its
- * size (at least 1), with the constraints within STALL_INF_PR, and its
- * lowest value there is no lower than over the STALL_WINDOW + 1 before.
- * The last condition tells the sprint's oscillation at pivot tolerance
- * 1e-3 (no new best from iteration ~380 to 807) from the marathon's slow
- * creep (a new best in every window, and Solve_Succeeded at 1e-3 after
- * 995 iterations, where phase 2 from the creep's iteration 634 crept more
- * slowly and at 1.5x the cost per iteration). Chosen on the logs of nine
- * whole or partial solves (README): the sprint's fires at iteration 380,
- * no marathon's fires. */
-#define STALL_WINDOW 30
-#define STALL_SPREAD 3e-4
-#define STALL_INF_PR 1e-2
-#define STALL_RING (2 * (STALL_WINDOW + 1))
-
 typedef struct progress {
     predict_problem *p;
     const char *iterate_path;
@@ -89,32 +74,10 @@ typedef struct progress {
     int save_failed;
     int phase;                        /* saved with the iterate             */
     int iter0;                        /* iterations of earlier phases       */
-    int stall_check, stalled;
-    double recent[STALL_RING];        /* objectives, a ring                 */
-    int nrecent;
+    int stall_check;
+    predict_stall_reason stalled;     /* why phase 1 stopped, if it did     */
+    predict_stall stall;
 } progress;
-
-/* lowest and highest of the n objectives that ended `back` iterations ago */
-static void recent_range(const progress *g, int back, int n, double *lo, double *hi)
-{
-    *lo = INFINITY;
-    *hi = -INFINITY;
-    for (int k = 0; k < n; k++) {
-        double v = g->recent[(g->nrecent - 1 - back - k) % STALL_RING];
-        *lo = fmin(*lo, v);
-        *hi = fmax(*hi, v);
-    }
-}
-
-static int objective_stalled(progress *g, double obj, double inf_pr)
-{
-    g->recent[g->nrecent++ % STALL_RING] = obj;
-    if (g->nrecent < STALL_RING || !(inf_pr < STALL_INF_PR)) return 0;
-    double lo, hi, lo_before, hi_before;
-    recent_range(g, 0, STALL_WINDOW + 1, &lo, &hi);
-    recent_range(g, STALL_WINDOW + 1, STALL_WINDOW + 1, &lo_before, &hi_before);
-    return hi - lo < STALL_SPREAD * fmax(1.0, fabs(obj)) && lo >= lo_before;
-}
 
 static int on_iteration(void *user, int iter, double obj, double inf_pr, double inf_du)
 {
@@ -131,7 +94,7 @@ static int on_iteration(void *user, int iter, double obj, double inf_pr, double 
         if (write_vector(g->iterate_path, p, x, g->phase, &g->save_err)) g->save_failed = 1;
         g->saved_at = iter;
     }
-    if (g->stall_check && objective_stalled(g, obj, inf_pr)) g->stalled = 1;
+    if (g->stall_check) g->stalled = predict_stall_update(&g->stall, obj, inf_pr);
     return !g->save_failed && !g->stalled;
 }
 
@@ -232,7 +195,7 @@ nlp_options predict_solver_options(int max_iter, int warm, int phase)
  * up to six times per iteration; at 1e-3 it does not, and reaches the
  * authors' optimum sooner, but its last digits never come (the sprint
  * oscillated around objective -6.582 for 400 iterations). So phase 1 runs
- * at 1e-3 until the objective stalls (progress.stall_check), saves its
+ * at 1e-3 until it stalls (predict_stall.h), saves its
  * iterate as phase 2's, and phase 2 continues from its x, multipliers and
  * barrier parameter at 1e-6 (from that oscillating sprint 21 iterations
  * to Solve_Succeeded, where 1e-3 took 236). r sums both phases;
@@ -270,9 +233,10 @@ static int predict_solve(predict_problem *p, progress *g, int max_iter, int warm
         *phase1_iterations = r->iterations;
         g->stall_check = 0;
         if (status == MSK_OK && g->stalled) {
-            fprintf(stderr, "optimizer predict: the objective stalled at iteration %d; on at pivot tolerance 1e-6\n",
+            fprintf(stderr, "optimizer predict: the %s at iteration %d; on at pivot tolerance 1e-6\n",
+                    g->stalled == PREDICT_OBJECTIVE_STALLED ? "objective stalled" : "constraints stopped closing",
                     r->iterations);
-            g->stalled = 0;
+            g->stalled = PREDICT_GOING_ON;
             g->phase = 2;
             status = write_vector(g->iterate_path, p, x, 2, err);
             memcpy(np->x0, x, sizeof(double) * np->nx);

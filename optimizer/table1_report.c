@@ -203,6 +203,13 @@ static void cases_table(const report *r, int published)
                "log.txt). Compute: %.2f h wall over the %d cases run here (this machine) beside the authors' "
                "%.2f h for the ten (0.9-17.2 h each, 8 threads).</p>\n",
             ours, nours, theirs);
+    fprintf(o, "<p>Starting points: spec 6.7's guess, except");
+    for (int i = 0, n = 0; i < r->ncase; i++) {
+        const table1_case *c = &r->cases[i];
+        const char *from = c->native ? r->cases[c->depends].name : c->guess_from;
+        if (from) fprintf(o, "%s %s from %s's solution", n++ ? "," : "", c->name, from);
+    }
+    fprintf(o, " (each case's summary.json: <code>initial_guess</code>).</p>\n");
 }
 
 /* ---- optimal factors ------------------------------------------------------------- */

@@ -174,6 +174,8 @@ set_tests_properties(mpi_equal PROPERTIES ENVIRONMENT "MSK_SHARED=${MSK_SHARED}"
 # the committed networks; optimizer_cli: `optimizer capacity` end to end and
 # its refusals of altered or unvetted weights (copies in a temporary dir).
 target_link_libraries(test_optimizer PRIVATE optimizer_core)
+# test_predict_stall: phase 1's stopping rules (optimizer/predict_stall.c).
+target_link_libraries(test_predict_stall PRIVATE optimizer_core)
 # test_mumps_order: MUMPS's ordering as the best of several Scotch seeds.
 # Nothing in it calls Ipopt, and its own dmumps_c (mumps_order.c) leaves
 # none of MUMPS's symbols for the linker to need: MUMPS is kept explicitly.

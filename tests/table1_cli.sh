@@ -46,6 +46,7 @@ grep -q "resuming\|mesh 2" "$tmp/t/sim5/log.txt" || fail "sim5 has no log"
 grep -q '"geometry": "native"' "$tmp/t/sim3_native/summary.json" || fail "sim3_native not on the native geometry"
 grep -q '"geometry": "networks"' "$tmp/t/sim3/summary.json" || fail "sim3 not on the networks"
 grep -q "Surrogate effect" "$tmp/t/table1.html" || fail "table1.html: no surrogate section"
+grep -q "sim10 from sim1's solution, sim3_native from sim3's solution" "$tmp/t/table1.html" || fail "table1.html: starting points not said"
 # sim5 (published) body = the authors' case 16 body
 awk -F'\t' '$1 == "sim5 (published factors)" {
     if ($10 < 83.34 || $10 > 83.36 || $11 < 1.8075 || $11 > 1.8085 || $12 < 25.49 || $12 > 25.51) exit 1; f = 1}

@@ -165,8 +165,8 @@ static void cases_table(const report *r, int published)
     fprintf(o, "<h2>The ten simulations beside the authors'</h2>\n<table>\n<tr><th>case</th><th>authors' case</th>"
                "<th>task</th><th>status</th><th>iterations</th><th>wall h</th><th>v m/s</th><th>tf s</th>"
                "<th>step m</th><th>mass kg</th><th>height m</th><th>BMI</th><th>kcal</th></tr>\n");
-    double ours = 0.0, theirs = 0.0;
-    int nours = 0;
+    double ours = 0.0, ours_ten = 0.0, theirs = 0.0;
+    int nours = 0, nten = 0;
     for (int i = 0; i < r->ncase + 2 * published; i++) {
         const table1_case *c = i < r->ncase ? &r->cases[i] : &r->cases[i == r->ncase ? 4 : 5];
         char dir[4200], status[64], cell[9][32];
@@ -185,6 +185,7 @@ static void cases_table(const report *r, int published)
         if (isfinite(v[1])) {
             ours += v[1];
             nours++;
+            if (i < r->ncase && !c->native) ours_ten += v[1], nten++;
         }
         if (i < r->ncase && !c->native) theirs += c->wall_h;
         const double authors[9] = {c->iterations, c->wall_h, c->v, c->tf, c->L, c->mass, c->h, c->bmi, c->kcal};
@@ -200,9 +201,10 @@ static void cases_table(const report *r, int published)
     }
     fprintf(o, "</table>\n<p>Each cell: ours, the authors' below (spec 8; their kcal include the basal rate, "
                "as ours). Iterations and wall time of a resumed case are summed over its runs (Ipopt's time, from "
-               "log.txt). Compute: %.2f h wall over the %d cases run here (this machine) beside the authors' "
-               "%.2f h for the ten (0.9-17.2 h each, 8 threads).</p>\n",
-            ours, nours, theirs);
+               "log.txt). Compute: %.2f h wall for %d of the ten cases here (this machine, one thread per solve) "
+               "beside the authors' %.2f h for the ten (0.9-17.2 h each, 8 threads); %.2f h for all %d cases run "
+               "here.</p>\n",
+            ours_ten, nten, theirs, ours, nours);
     fprintf(o, "<p>Starting points: spec 6.7's guess, except");
     for (int i = 0, n = 0; i < r->ncase; i++) {
         const table1_case *c = &r->cases[i];

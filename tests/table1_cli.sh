@@ -109,6 +109,8 @@ grep -qi 'nan' "$tmp/t/table1.md" && fail "table1.md: 'nan' in a cell"
 awk -F'\t' '$1 == "sim9" && $5 == 10 && $6 == 0.005 {f = 1} END {exit !f}' "$tmp/t/table1.tsv" ||
     fail "sim9 resumed once: $(awk -F'\t' '$1 == "sim9" {print $5, $6}' "$tmp/t/table1.tsv"), not 10 iterations, 0.005 h"
 grep -q "(2 runs)" "$tmp/t/table1.html" || fail "table1.html: no '(2 runs)' for a case resumed once"
+grep -q "h wall for 10 of the ten cases here .* h for all 11 cases run here" "$tmp/t/table1.html" ||
+    fail "table1.html: the compute line does not set the ten cases apart from the 11 run"
 grep -q "<td>1.1235</td>" "$tmp/t/table1.html" || fail "table1.html: sim3's pelvis x factor 1.1235 not shown"
 grep -q "sim3 has not finished" "$tmp/t/table1.html" && fail "table1.html: a finished sim3 said unfinished"
 # ... and its capacity is evaluated, from its own factors (the wider pelvis

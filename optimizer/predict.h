@@ -37,11 +37,14 @@
 
 typedef enum predict_task { PREDICT_SPRINT = 0, PREDICT_MARATHON } predict_task;
 
+/* spec 6.7's initial guess, in $shared/motions/ */
+#define PREDICT_DEFAULT_GUESS "IK_average_sprinting_HGC_mtp.mot"
+
 typedef struct predict_config {
     predict_task task;
     int mesh;                        /* N (default 50)                        */
     const char *model_path, *weights_dir, *shared_dir;
-    const char *guess_motion;        /* NULL: $shared/motions/IK_average_sprinting_HGC_mtp.mot */
+    const char *guess_motion;        /* NULL: $shared/motions/PREDICT_DEFAULT_GUESS */
     const double *factors;           /* nbody x 3 (NULL: all 1)               */
     const double *c_m;               /* nmuscle volume factors (NULL: all 1)  */
     int threads;                     /* OpenMP threads for the points (0: default) */

@@ -124,7 +124,7 @@ int predict_initial_guess(predict_problem *p, double *x, msk_error *err)
     const predict_layout *L = &p->L;
     char path[4096];
     if (p->cfg.guess_motion) snprintf(path, sizeof path, "%s", p->cfg.guess_motion);
-    else snprintf(path, sizeof path, "%s/motions/IK_average_sprinting_HGC_mtp.mot", p->cfg.shared_dir);
+    else snprintf(path, sizeof path, "%s/motions/" PREDICT_DEFAULT_GUESS, p->cfg.shared_dir);
     msk_motion *mo = msk_motion_read(path, p->model, err);
     if (!mo) return MSK_FAIL;
     msk_motion *fm = filtered_motion(p, mo, err);

@@ -130,7 +130,7 @@ static int write_summary(const char *path, const predict_run_args *a, const pred
             phase1_iterations);
     /* where the solve started (a resumed run: from its iterate.bin) */
     fputs("  \"initial_guess\": ", f);
-    msk_json_string(f, a->cfg.guess_motion ? a->cfg.guess_motion : "spec 6.7 (IK_average_sprinting_HGC_mtp.mot)");
+    msk_json_string(f, a->cfg.guess_motion ? a->cfg.guess_motion : "spec 6.7 (" PREDICT_DEFAULT_GUESS ")");
     fprintf(f, ",\n  \"wall_seconds\": %.3f,\n  \"ipopt_seconds\": %.3f,\n", wall, r->seconds);
     fprintf(f, "  \"speed\": %.6f,\n  \"final_time\": %.6f,\n  \"step_length\": %.6f,\n  \"step_frequency\": %.6f,\n",
             s->speed, s->tf, s->step_length, s->frequency);

@@ -21,24 +21,24 @@
 
 
 static const table1_case cases[] = {
-    {"sim1", "11", PREDICT_SPRINT, 0, 0, -1, NULL, 8.129, 0.23808, 1.935, 75.20, 1.8053, 23.07, 3677, 2.53, 696, "ok", 0},
-    {"sim2", "13", PREDICT_MARATHON, 0, 0, -1, NULL, 3.33, 0.28365, 0.945, 75.20, 1.8053, 23.07, 3267, 1.67, 920, "ok", 0},
-    {"sim3", "12", PREDICT_SPRINT, 1, 0, -1, NULL, 9.486, 0.20233, 1.919, 83.54, 1.8100, 25.50, 3818, 3.49, 1466, "ok", 0},
-    {"sim4", "14", PREDICT_MARATHON, 1, 0, -1, NULL, 3.33, 0.28080, 0.935, 54.21, 1.7600, 17.50, 2074, 1.74, 870, "ok", 0},
+    {"sim1", "11", PREDICT_SPRINT, 0, 0, -1, NULL, 8.129, 0.23808, 1.935, 75.20, 1.8053, 23.07, 3677, 2.53, 696, "ok", 0, NULL},
+    {"sim2", "13", PREDICT_MARATHON, 0, 0, -1, NULL, 3.33, 0.28365, 0.945, 75.20, 1.8053, 23.07, 3267, 1.67, 920, "ok", 0, NULL},
+    {"sim3", "12", PREDICT_SPRINT, 1, 0, -1, NULL, 9.486, 0.20233, 1.919, 83.54, 1.8100, 25.50, 3818, 3.49, 1466, "ok", 0, NULL},
+    {"sim4", "14", PREDICT_MARATHON, 1, 0, -1, NULL, 3.33, 0.28080, 0.935, 54.21, 1.7600, 17.50, 2074, 1.74, 870, "ok", 0, NULL},
     {"sim5", "16", PREDICT_MARATHON, 0, 0, 2, "scales.tsv", 3.33, 0.25636, 0.854, 83.35, 1.8080, 25.50, 3109, 0.89, 620,
-     "ok", 0},
+     "ok", 0, NULL},
     {"sim6", "15", PREDICT_SPRINT, 0, 0, 3, "scales.tsv", 8.178, 0.23948, 1.958, 54.21, 1.7600, 17.50, 2535, 12.64, 5112,
      "ok", 0, "sim1"},
-    {"sim7", "18", PREDICT_SPRINT, 0, 1, -1, NULL, 8.883, 0.23323, 2.072, 75.20, 1.8053, 23.07, 3745, 17.20, 5412, "ok", 0},
-    {"sim8", "17", PREDICT_MARATHON, 0, 1, -1, NULL, 3.33, 0.28116, 0.936, 75.20, 1.8053, 23.07, 3219, 1.62, 774, "ok", 0},
+    {"sim7", "18", PREDICT_SPRINT, 0, 1, -1, NULL, 8.883, 0.23323, 2.072, 75.20, 1.8053, 23.07, 3745, 17.20, 5412, "ok", 0, NULL},
+    {"sim8", "17", PREDICT_MARATHON, 0, 1, -1, NULL, 3.33, 0.28116, 0.936, 75.20, 1.8053, 23.07, 3219, 1.62, 774, "ok", 0, NULL},
     {"sim9", "19", PREDICT_MARATHON, 0, 0, 6, "volumes.tsv", 3.33, 0.28011, 0.933, 75.20, 1.8053, 23.07, 3277, 2.07, 882,
-     "ok", 0},
+     "ok", 0, NULL},
     {"sim10", "20", PREDICT_SPRINT, 0, 0, 7, "volumes.tsv", 8.320, 0.24201, 2.013, 75.20, 1.8053, 23.07, 3894, 9.86, 3688,
      "Restoration Failed", 0, "sim1"},
     {"sim3_native", "12", PREDICT_SPRINT, 1, 0, 2, NULL, 9.486, 0.20233, 1.919, 83.54, 1.8100, 25.50, 3818, 3.49, 1466,
-     "ok", 1},
+     "ok", 1, NULL},
     {"sim4_native", "14", PREDICT_MARATHON, 1, 0, 3, NULL, 3.33, 0.28080, 0.935, 54.21, 1.7600, 17.50, 2074, 1.74, 870,
-     "ok", 1},
+     "ok", 1, NULL},
 };
 #define NCASE ((int)(sizeof cases / sizeof cases[0]))
 
@@ -61,11 +61,14 @@ const table1_case *table1_cases(int *n)
 
 const char *const *table1_group_bodies(int g) { return group_bodies[g]; }
 
+const char *table1_guess_from(const table1_case *c) { return c->native ? cases[c->depends].name : c->guess_from; }
+
 /* Index of the case whose solution is c's initial guess, or -1. */
 static int guess_case(const table1_case *c)
 {
-    for (int i = 0; c->guess_from && i < NCASE; i++)
-        if (!strcmp(cases[i].name, c->guess_from)) return i;
+    const char *from = table1_guess_from(c);
+    for (int i = 0; from && i < NCASE; i++)
+        if (!strcmp(cases[i].name, from)) return i;
     return -1;
 }
 
@@ -179,15 +182,12 @@ static int run_case(const table1_args *a, const table1_case *c, const char *publ
                           dir, a->max_iter, 1, 0, 0, NULL, 0.0};
     int status = MSK_OK;
     char guess[4200];
-    if (guess_case(c) >= 0) {
-        table1_case_dir(a, c->guess_from, 0, guess, sizeof guess);
+    if (table1_guess_from(c)) { /* a solution.bin (the folder holding it) */
+        table1_case_dir(a, table1_guess_from(c), 0, guess, sizeof guess);
         r.cfg.guess_motion = guess;
     }
-    if (c->native) { /* warm-started from the network solution (its solution.bin) */
-        table1_case_dir(a, cases[c->depends].name, 0, dep, sizeof dep);
-        r.cfg.guess_motion = dep;
-        r.cfg.native_geometry = 1;
-    } else if (c->depends >= 0) {
+    if (c->native) r.cfg.native_geometry = 1;
+    else if (c->depends >= 0) {
         table1_case_dir(a, cases[c->depends].name, 0, dep, sizeof dep);
         snprintf(load, sizeof load, "%s/%s", dep, c->loads);
         if (published) snprintf(load, sizeof load, "%s", published);

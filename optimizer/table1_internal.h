@@ -35,6 +35,10 @@ typedef struct table1_case {
  * receives 12. */
 const table1_case *table1_cases(int *n);
 
+/* Name of the case whose solution is c's initial guess (a native re-solve:
+ * the network solution it checks), or NULL for spec 6.7's guess. */
+const char *table1_guess_from(const table1_case *c);
+
 /* Factor groups of spec 6.6 (pelvis = torso = arms, femur, tibia, foot):
  * the bodies of group g, NULL-terminated. */
 const char *const *table1_group_bodies(int g);

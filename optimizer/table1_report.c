@@ -208,7 +208,7 @@ static void cases_table(const report *r, int published)
     fprintf(o, "<p>Starting points: spec 6.7's guess, except");
     for (int i = 0, n = 0; i < r->ncase; i++) {
         const table1_case *c = &r->cases[i];
-        const char *from = c->native ? r->cases[c->depends].name : c->guess_from;
+        const char *from = table1_guess_from(c);
         if (from) fprintf(o, "%s %s from %s's solution", n++ ? "," : "", c->name, from);
     }
     fprintf(o, " (each case's summary.json: <code>initial_guess</code>).</p>\n");
